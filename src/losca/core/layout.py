@@ -1,0 +1,98 @@
+"""Index layout of the flat arrays the kernels work on.
+
+A scenario is lowered to one float64 parameter vector ``p`` (indices ``P_*``) and one state vector
+``x`` (indices ``X_*``); the kernels read them by these compile-time constants. Mode codes are stored
+as floats in ``p`` and compared after ``int()``.
+"""
+
+# ---- state vector x -------------------------------------------------------------------------
+X_XR = 0  # UAV east position x_r [m]
+X_YR = 1  # UAV north position y_r [m]
+X_PSIR = 2  # UAV heading psi_r [rad]
+X_XO = 3  # obstacle x_o [m]
+X_YO = 4  # obstacle y_o [m]
+X_PSIO = 5  # obstacle heading psi_o [rad]
+X_XVT = 6  # virtual target x_vt [m]
+X_YVT = 7  # virtual target y_vt [m]
+X_PSIVT = 8  # virtual target heading psi_vt [rad]
+NX = 9
+
+# ---- mode codes -----------------------------------------------------------------------------
+TASK_STRAIGHT = 0  # constant speed, omega_tr = constant (usually 0)
+TASK_VIRTUAL_TARGET = 1  # tracking laws (14), (15)
+
+OBSTACLE_STATIC = 0
+OBSTACLE_STRAIGHT = 1
+OBSTACLE_TURN_SCHEDULE = 2  # piecewise-constant turn rate at constant speed
+OBSTACLE_ATTACKER = 3  # pursuit laws of Section 4.2
+
+LAW_NONE = 0
+LAW_PAPER = 1  # omega_ca = -k eta, Eq. (7); side +1 obstacle on the left, -1 mirrored
+
+SWITCH_NEVER = 0
+SWITCH_TIME = 1  # on for t_on <= t < t_off
+SWITCH_DETECTION = 2  # acquire at d <= R_acq, release at d > R_rel (unless latched)
+
+# ---- parameter vector p ---------------------------------------------------------------------
+P_DT = 0  # control period [s]
+P_TASK = 1
+P_VR = 2  # UAV speed for the straight task [m/s]
+P_VR_MIN = 3
+P_VR_MAX = 4
+P_OMEGA_MAX = 5  # total turn-rate bound b in |omega_r| <= b, Eq. (13) [rad/s]
+P_OMEGA_TR = 6  # constant omega_tr of the straight task [rad/s]
+P_VT_SPEED = 7  # V_vt [m/s]
+P_VT_RATE = 8  # omega_vt [rad/s]
+P_ETA_V = 9  # eta_v of Eq. (14)
+P_ETA_OMEGA = 10  # eta_omega of Eq. (15)
+P_M_GAIN = 11  # m of Eq. (15)
+P_BTR = 12  # b_tr of Eq. (15) [rad/s]
+P_LAW = 13
+P_K = 14  # gain k of Eq. (7) [1/s]
+P_SIDE = 15  # +1 paper side (obstacle on the left), -1 mirrored
+P_SWITCH = 16
+P_T_ON = 17  # [s]
+P_T_OFF = 18  # [s], inf for latched
+P_R_ACQ = 19  # [m]
+P_R_REL = 20  # [m]
+P_LATCHED = 21  # 1.0 latched, 0.0 release with hysteresis
+P_OBSTACLE = 22
+P_VO = 23  # obstacle speed (static/straight/turn schedule) [m/s]
+P_VO_MIN = 24  # attacker speed limits [m/s]
+P_VO_MAX = 25
+P_BO = 26  # attacker turn-rate bound [rad/s]
+P_ETA_VO = 27  # attacker speed gain
+P_ETA_WO = 28  # attacker turn gain
+NP = 29
+
+# ---- recorded time-series columns -----------------------------------------------------------
+RECORD_COLUMNS = (
+    "t",
+    "x_r",
+    "y_r",
+    "psi_r",
+    "v_r",
+    "x_o",
+    "y_o",
+    "psi_o",
+    "v_o",
+    "x_vt",
+    "y_vt",
+    "psi_vt",
+    "lambda",
+    "eta",
+    "d",
+    "omega_tr",
+    "omega_ca",
+    "omega_r",
+    "omega_o",
+    "switch",
+)
+NR = len(RECORD_COLUMNS)
+
+# ---- summary vector returned by the kernel ---------------------------------------------------
+S_MIN_D = 0  # minimum distance [m]
+S_T_MIN_D = 1  # time of the minimum distance [s]
+S_STEPS_ON = 2  # number of control steps with avoidance on
+S_STEPS = 3  # number of control steps flown
+NS = 4

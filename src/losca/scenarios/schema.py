@@ -1,0 +1,270 @@
+"""The scenario schema: one pydantic model tree for built-in and user TOML files.
+
+Units are SI (m, s, rad, m/s, rad/s). Unknown keys, wrong types and NaN/inf are errors.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..errors import ScenarioError
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+
+class SimulationSpec(_Spec):
+    """Horizon and controller rate."""
+
+    horizon: Positive
+    control_rate: Positive = 100.0
+
+
+class StraightTask(_Spec):
+    """Nominal flight at constant speed and constant turn rate (0: straight line)."""
+
+    kind: Literal["straight"]
+    turn_rate: float = 0.0
+
+
+class VirtualTargetTask(_Spec):
+    """Track a virtual target with the laws (14), (15)."""
+
+    kind: Literal["virtual-target"]
+    x: float = 0.0
+    y: float = 0.0
+    heading: float = 0.0
+    speed: Positive = 23.0
+    turn_rate: float = 0.1
+    eta_v: Positive = 10.0
+    eta_omega: Positive = 10.0
+    m: Positive = 7.0
+    turn_rate_max: Positive = 0.2
+
+
+class UavSpec(_Spec):
+    """The Dubins UAV, Eq. (1), with the bounds (4) and (13)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    heading: float = 0.0
+    speed: NonNegative = 23.0
+    speed_min: NonNegative = 18.0
+    speed_max: NonNegative = 32.0
+    turn_rate_max: Positive = 0.2
+    task: Annotated[Union[StraightTask, VirtualTargetTask], Field(discriminator="kind")]
+
+    @model_validator(mode="after")
+    def _bounds(self) -> UavSpec:
+        if self.speed_min > self.speed_max:
+            raise ValueError(f"uav.speed_min must be <= uav.speed_max (got {self.speed_min:g} > {self.speed_max:g})")
+        if self.task.kind == "straight" and not (self.speed_min <= self.speed <= self.speed_max):
+            raise ValueError(
+                f"uav.speed must lie in [uav.speed_min, uav.speed_max] = [{self.speed_min:g}, {self.speed_max:g}]"
+                f" (got {self.speed:g})"
+            )
+        if self.task.kind == "straight" and abs(self.task.turn_rate) > self.turn_rate_max:
+            raise ValueError(
+                f"uav.task.turn_rate must satisfy |turn_rate| <= uav.turn_rate_max = {self.turn_rate_max:g}"
+                f" (got {self.task.turn_rate:g})"
+            )
+        return self
+
+
+class Placement(_Spec):
+    """Obstacle placed relative to the UAV's unavoided path: at ``time`` it is ``range`` away along ``bearing``.
+
+    ``heading = "min-miss"`` picks the heading that minimises the closest approach to the UAV's straight
+    extrapolation after ``time`` (an exact collision course when the speed allows it).
+    """
+
+    time: NonNegative
+    bearing: float
+    range: Positive
+    heading: Union[float, Literal["min-miss"]] = "min-miss"
+
+
+class _PlacedObstacle(_Spec):
+    x: float | None = None
+    y: float | None = None
+    heading: float | None = None
+    at: Placement | None = None
+
+    @model_validator(mode="after")
+    def _one_placement(self):
+        absolute = self.x is not None or self.y is not None
+        if absolute and self.at is not None:
+            raise ValueError("obstacle: give either x, y (and heading) or an [obstacle.at] table, not both")
+        if not absolute and self.at is None:
+            raise ValueError("obstacle: a position is required: x and y, or an [obstacle.at] table")
+        if absolute and (self.x is None or self.y is None):
+            raise ValueError("obstacle: x and y must be given together")
+        return self
+
+
+class StaticObstacle(_PlacedObstacle):
+    kind: Literal["static"]
+
+
+class StraightObstacle(_PlacedObstacle):
+    """Constant speed and heading, Eq. (2) with psi_o constant."""
+
+    kind: Literal["straight"]
+    speed: NonNegative
+
+
+class TurnEntry(_Spec):
+    time: NonNegative
+    turn_rate: float
+
+
+class TurnScheduleObstacle(_Spec):
+    """Constant speed, piecewise-constant turn rate (each entry holds from its ``time`` on)."""
+
+    kind: Literal["turn-schedule"]
+    x: float
+    y: float
+    heading: float
+    speed: NonNegative
+    schedule: list[TurnEntry] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _sorted(self) -> TurnScheduleObstacle:
+        times = [e.time for e in self.schedule]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"obstacle.schedule times must increase strictly (got {times})")
+        return self
+
+
+class AttackerObstacle(_Spec):
+    """The pursuer of Section 4.2: knows the UAV's position, not its heading."""
+
+    kind: Literal["attacker"]
+    x: float
+    y: float
+    heading: float
+    speed_min: NonNegative = 18.0
+    speed_max: NonNegative = 32.0
+    turn_rate_max: Positive = 0.2
+    eta_v: Positive = 10.0
+    eta_omega: Positive = 10.0
+
+    @model_validator(mode="after")
+    def _bounds(self) -> AttackerObstacle:
+        if self.speed_min > self.speed_max:
+            raise ValueError(
+                f"obstacle.speed_min must be <= obstacle.speed_max (got {self.speed_min:g} > {self.speed_max:g})"
+            )
+        return self
+
+
+ObstacleSpec = Annotated[
+    Union[StaticObstacle, StraightObstacle, TurnScheduleObstacle, AttackerObstacle], Field(discriminator="kind")
+]
+
+
+class TimeSwitch(_Spec):
+    """Avoidance on for t_on <= t < t_off; no t_off: latched."""
+
+    kind: Literal["time"]
+    t_on: NonNegative
+    t_off: Positive | None = None
+
+    @model_validator(mode="after")
+    def _order(self) -> TimeSwitch:
+        if self.t_off is not None and self.t_off <= self.t_on:
+            raise ValueError(
+                f"avoidance.switch.t_off must be > avoidance.switch.t_on (got {self.t_off:g} <= {self.t_on:g})"
+            )
+        return self
+
+
+class DetectionSwitch(_Spec):
+    """Binary detection: acquire at d <= acquire_range, release at d > release_range (unless latched)."""
+
+    kind: Literal["detection"]
+    acquire_range: Positive
+    release_range: Positive | None = None
+    latched: bool = True
+
+    @model_validator(mode="after")
+    def _hysteresis(self) -> DetectionSwitch:
+        if self.release_range is not None and self.release_range < self.acquire_range:
+            raise ValueError(
+                "avoidance.switch.release_range must be >= avoidance.switch.acquire_range"
+                f" (got {self.release_range:g} < {self.acquire_range:g})"
+            )
+        return self
+
+
+class AvoidanceSpec(_Spec):
+    """The LOS-only avoidance law and its switch."""
+
+    law: Literal["paper", "paper-mirrored"] = "paper"
+    k: Positive = 1.1
+    switch: Annotated[Union[TimeSwitch, DetectionSwitch], Field(discriminator="kind")]
+
+
+class Scenario(_Spec):
+    """One encounter: simulation settings, UAV, obstacle, avoidance."""
+
+    id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
+    title: str = ""
+    reconstruction: str = ""
+    safety_distance: Positive = 50.0
+    simulation: SimulationSpec
+    uav: UavSpec
+    obstacle: ObstacleSpec
+    avoidance: AvoidanceSpec
+
+    @model_validator(mode="after")
+    def _grid(self) -> Scenario:
+        dt = 1.0 / self.simulation.control_rate
+        steps = self.simulation.horizon / dt
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            raise ValueError(
+                "simulation.horizon must be a whole number of control periods"
+                f" (got {self.simulation.horizon:g} s at {self.simulation.control_rate:g} Hz)"
+            )
+        at = getattr(self.obstacle, "at", None)
+        if at is not None:
+            n = at.time / dt
+            if abs(n - round(n)) > 1e-6 * max(1.0, n) or at.time > self.simulation.horizon:
+                raise ValueError(
+                    "obstacle.at.time must be a whole number of control periods within the horizon"
+                    f" (got {at.time:g} s)"
+                )
+        return self
+
+
+_TAGS = {"straight", "virtual-target", "static", "turn-schedule", "attacker", "time", "detection"}
+_PREFIX = "Value error, "
+
+
+def _describe(error: dict) -> str:
+    loc = ".".join(str(part) for part in error["loc"] if part not in _TAGS)
+    kind = error["type"]
+    if kind == "value_error":
+        return error["msg"].removeprefix(_PREFIX)
+    if kind == "extra_forbidden":
+        return f"{loc}: unknown key (got {error['input']!r})"
+    if kind == "missing":
+        return f"{loc}: required key is missing"
+    message = error["msg"].replace("Input should be", "must be")
+    return f"{loc} {message[0].lower()}{message[1:]} (got {error['input']!r})"
+
+
+def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
+    """Validate a parsed TOML document; raise :class:`ScenarioError` with one readable line."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        raise ScenarioError(f"{source}: {_describe(first)}") from None
+
