@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +12,7 @@ from .core import layout as L
 from .core.engine import NU, U_VR, commands, simulate_kernel
 from .errors import ScenarioError
 from .geometry import min_miss_heading
+from .jsonio import write_json
 from .scenarios.schema import Scenario
 
 __all__ = ["Problem", "SimulationResult", "build_problem", "simulate"]
@@ -208,9 +208,7 @@ class SimulationResult:
             series = out_dir / "timeseries.csv"
             table = np.column_stack([self.data[c] for c in L.RECORD_COLUMNS])
             np.savetxt(series, table, delimiter=",", header=",".join(L.RECORD_COLUMNS), comments="", fmt="%.17g")
-        summary = out_dir / "summary.json"
-        summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
-        return [series, summary]
+        return [series, write_json(out_dir / "summary.json", self.summary())]
 
 
 def simulate(scenario: Scenario, *, obstacle_speed: float | None = None, avoidance: bool = True) -> SimulationResult:

@@ -1,0 +1,166 @@
+"""The ``losca`` command line. Errors print one line, no traceback, and exit with code 2."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import LoscaError
+
+app = typer.Typer(
+    help="UAV collision avoidance from the line-of-sight angle alone (Cichella et al., 2017).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console(markup=False, highlight=False)
+
+
+def _print_json(obj) -> None:
+    from .jsonio import dumps
+
+    typer.echo(dumps(obj))
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenarios."""
+    from .scenarios import builtin_ids, load_scenario
+
+    table = Table("id", "title")
+    for sid in builtin_ids():
+        table.add_row(sid, load_scenario(sid).title)
+    console.print(table)
+
+
+@app.command()
+def run(
+    scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
+    obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    no_avoidance: bool = typer.Option(False, "--no-avoidance", help="Fly the nominal task only."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/<id>)."),
+    fmt: str = typer.Option("csv", "--format", help="Time-series format: csv or parquet."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+) -> None:
+    """Fly one scenario; write the time series and summary.json."""
+    from .scenarios import load_scenario
+    from .sim import simulate
+
+    if fmt not in ("csv", "parquet"):
+        raise LoscaError(f"--format must be 'csv' or 'parquet' (got {fmt!r})")
+    spec = load_scenario(scenario)
+    result = simulate(spec, obstacle_speed=obstacle_speed, avoidance=not no_avoidance)
+    files = result.write(out or Path("losca-out") / spec.id, fmt)
+    summary = result.summary()
+    if as_json:
+        _print_json(summary)
+        return
+    table = Table(title=f"{spec.id}" + (" (no avoidance)" if no_avoidance else ""))
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("min distance [m]", f"{result.min_distance:.2f}")
+    table.add_row("time of min distance [s]", f"{result.time_of_min_distance:.2f}")
+    table.add_row("safety distance [m]", f"{result.safety_distance:g}")
+    table.add_row("kept", "yes" if summary["safety_distance_kept"] else "NO")
+    table.add_row("avoidance intervals [s]", ", ".join(f"[{a:g}, {b:g}]" for a, b in result.avoidance_intervals) or "none")
+    console.print(table)
+    console.print("wrote " + ", ".join(str(f) for f in files))
+
+
+@app.command()
+def certify(
+    k: float = typer.Option(1.1, "--k", help="Gain k of Eq. (7) [1/s]."),
+    vr: float = typer.Option(23.0, "--vr", help="Nominal UAV speed V_r [m/s]."),
+    vr_min: float = typer.Option(18.0, "--vr-min", help="V_r,min [m/s]."),
+    vr_max: float = typer.Option(32.0, "--vr-max", help="V_r,max [m/s]."),
+    dd: float = typer.Option(40.0, "--dd", help="d_d [m]."),
+    dsf: float = typer.Option(50.0, "--dsf", help="Safety distance d_sf [m]."),
+    btr: float = typer.Option(0.0, "--btr", help="Tracking turn-rate bound b_tr [rad/s]."),
+    cd: Optional[float] = typer.Option(None, "--cd", help="c_d (default: the largest (16) allows)."),
+    lambda_v: Optional[float] = typer.Option(None, "--lambda-v", help="lambda_v (default: from the divisor)."),
+    lambda_v_divisor: float = typer.Option(20.0, "--lambda-v-divisor", help="lambda_v = lambda_min(W)/(divisor lambda_max(P))."),
+    vo_max: float = typer.Option(0.0, "--vo-max", help="Obstacle speed bound V_o,max tested in (11) [m/s]."),
+    detection_radius: Optional[float] = typer.Option(None, "--detection-radius", help="Detection radius R [m] for (8)."),
+    eta0: Optional[float] = typer.Option(None, "--eta0", help="eta(t0) [rad] for (8)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Evaluate Lemma 1: P, W, lambda_v, c_d, every condition and the guaranteed obstacle speed."""
+    from .certificate import CertificateInputs
+    from .certificate import certify as evaluate
+
+    cert = evaluate(
+        CertificateInputs(
+            k=k, vr=vr, vr_min=vr_min, vr_max=vr_max, dd=dd, dsf=dsf, btr=btr, cd=cd, lambda_v=lambda_v,
+            lambda_v_divisor=lambda_v_divisor, obstacle_speed=vo_max, detection_radius=detection_radius, eta0=eta0,
+        )
+    )
+    if as_json:
+        _print_json(cert.to_dict())
+        return
+    console.print(f"P = {cert.P}   eig(P) = {[round(e, 6) for e in cert.eig_P]}")
+    console.print(f"W = {[[round(v, 6) for v in row] for row in cert.W]}   eig(W) = {[round(e, 6) for e in cert.eig_W]}")
+    rows = [
+        ("lambda_v", f"{cert.lambda_v:.6g}"),
+        ("lambda_v upper bound lambda_min(W)/(2 lambda_max(P))", f"{cert.lambda_v_max:.6g}"),
+        ("c_d", f"{cert.c_d:.6g}"),
+        ("c_d,max from (16)", f"{cert.c_d_max:.6g}"),
+        ("gain lower bound k_min", f"{cert.k_min:.6g}"),
+        ("largest V_o,max allowed by (11) [m/s]", f"{cert.obstacle_speed_max:.6g}"),
+        ("guaranteed distance d_d/c_d [m]", f"{cert.guaranteed_distance:.6g}"),
+    ]
+    if cert.min_detection_radius is not None:
+        rows.append(("smallest detection radius for eta0 by (8) [m]", f"{cert.min_detection_radius:.6g}"))
+    table = Table("quantity", "value", title="Lemma 1 (paper mode)")
+    for name, value in rows:
+        table.add_row(name, value)
+    console.print(table)
+    conditions = Table("condition", "statement", "holds", "margin")
+    for c in cert.conditions.values():
+        conditions.add_row(c.name, c.statement, "holds" if c.holds else "FAILS", f"{c.margin:.6g}")
+    console.print(conditions)
+    if not cert.holds:
+        console.print("Lemma 1 does NOT apply: a condition fails.")
+    elif "(8)" in cert.conditions:
+        console.print("Lemma 1 applies: d(t) >= d_sf is guaranteed.")
+    else:
+        console.print("Lemma 1 applies if the initial state satisfies (8): give --detection-radius and --eta0 to check it.")
+
+
+@app.command()
+def reproduce(
+    out: Path = typer.Option(Path("losca-out/reproduce"), help="Output folder."),
+    horizon_cap: Optional[float] = typer.Option(None, help="Cap both scenarios' horizon [s] (smoke runs).", hidden=True),
+) -> None:
+    """Reproduce the paper: both scenarios, Figs. 3-10, summary.json and the claims table."""
+    from .reproduce import reproduce as run_all
+
+    if horizon_cap is not None and not horizon_cap > 0:
+        raise LoscaError(f"--horizon-cap must be > 0 (got {horizon_cap:g})")
+    start = time.perf_counter()
+    result = run_all(out, horizon_cap=horizon_cap)
+    table = Table("scenario", "V_o [m/s]", "min d with [m]", "min d without [m]", title="Minimum distances")
+    for case in result.summary()["cases"]:
+        speed = "attacker" if case["obstacle_speed"] is None else f"{case['obstacle_speed']:g}"
+        table.add_row(case["scenario"], speed, f"{case['min_distance']:.1f}", f"{case['min_distance_without_avoidance']:.1f}")
+    console.print(table)
+    claims = Table("#", "source", "claim", "measured", "verdict", title="Claims table", show_lines=True)
+    for i, c in enumerate(result.claims, 1):
+        style = "red" if c.verdict.startswith("fails") else None
+        claims.add_row(str(i), c.source, c.statement, c.measured, c.verdict, style=style)
+    console.print(claims)
+    console.print(f"wrote {len(result.files)} files to {out} in {time.perf_counter() - start:.1f} s")
+
+
+def main() -> None:
+    """Console entry point: run the app, turning losca errors into one line and exit code 2."""
+    try:
+        app()
+    except LoscaError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)

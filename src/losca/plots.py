@@ -1,0 +1,173 @@
+"""Figures equivalent to Figs. 3-10 of the paper. Matplotlib (Agg) only; nothing here computes physics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .sim import SimulationResult  # noqa: E402
+
+UAV_COLOUR, OBSTACLE_COLOUR, TARGET_COLOUR, SWITCH_COLOUR = "tab:blue", "tab:red", "0.35", "tab:green"
+
+
+def _at(result: SimulationResult, t: float) -> int:
+    return int(np.argmin(np.abs(result.data["t"] - t)))
+
+
+def _panel_title(result: SimulationResult) -> str:
+    speed = result.obstacle_speed or 0.0
+    return "static obstacle" if speed == 0.0 else f"$V_o$ = {speed:g} m/s"
+
+
+def _shade(ax, result: SimulationResult) -> None:
+    for start, end in result.avoidance_intervals:
+        ax.axvspan(start, end, color=SWITCH_COLOUR, alpha=0.12, lw=0)
+
+
+def _grid(n: int, title: str):
+    fig, axes = plt.subplots(2, (n + 1) // 2, figsize=(11, 8.5), squeeze=False)
+    fig.suptitle(title)
+    return fig, axes.ravel()
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def scenario1_paths(pairs, marks, path: Path) -> Path:
+    """Fig. 3: paths; circles at the ``marks`` times; white circle: unavoided UAV at the last mark."""
+    fig, axes = _grid(len(pairs), "Scenario 1: UAV (blue) and obstacle (red) paths")
+    for ax, (avoided, unavoided) in zip(axes, pairs):
+        d = avoided.data
+        ax.plot(d["x_r"], d["y_r"], color=UAV_COLOUR, lw=1.5, label="UAV")
+        ax.plot(d["x_o"], d["y_o"], color=OBSTACLE_COLOUR, lw=1.5, label="obstacle")
+        ax.plot(unavoided.data["x_r"], unavoided.data["y_r"], color=UAV_COLOUR, lw=0.8, ls="--", label="UAV, no avoidance")
+        for t in marks:
+            i = _at(avoided, t)
+            ax.plot(d["x_r"][i], d["y_r"][i], "o", color=UAV_COLOUR, ms=6)
+            ax.plot(d["x_o"][i], d["y_o"][i], "o", color=OBSTACLE_COLOUR, ms=6)
+            ax.annotate(f"{t:g} s", (d["x_r"][i], d["y_r"][i]), fontsize=7, xytext=(4, -10), textcoords="offset points")
+        j = _at(unavoided, marks[-1])
+        ax.plot(unavoided.data["x_r"][j], unavoided.data["y_r"][j], "o", mfc="white", mec="k", ms=7)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(_panel_title(avoided))
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    axes[0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def scenario1_rates(results, path: Path) -> Path:
+    """Fig. 4: omega_r (blue) and omega_ca (red)."""
+    fig, axes = _grid(len(results), "Scenario 1: angular rate $\\omega_r$ and avoidance input $\\omega_{ca}$")
+    for ax, r in zip(axes, results):
+        ax.plot(r.data["t"], r.data["omega_r"], color=UAV_COLOUR, label="$\\omega_r$")
+        ax.plot(r.data["t"], r.data["omega_ca"], color=OBSTACLE_COLOUR, lw=0.9, label="$\\omega_{ca}$")
+        ax.set_title(_panel_title(r))
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("[rad/s]")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario1_eta(results, path: Path) -> Path:
+    """Fig. 5: eta (dashed) and the avoidance switch."""
+    fig, axes = _grid(len(results), "Scenario 1: $\\eta$ (dashed) and avoidance switch (red)")
+    for ax, r in zip(axes, results):
+        ax.plot(r.data["t"], r.data["eta"], color=UAV_COLOUR, ls="--", label="$\\eta$ [rad]")
+        ax.step(r.data["t"], r.data["switch"], color=OBSTACLE_COLOUR, where="post", label="switch")
+        ax.set_title(_panel_title(r))
+        ax.set_xlabel("t [s]")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario1_distance(pairs, safety_distance: float, path: Path) -> Path:
+    """Fig. 6: d(t) with avoidance (solid), without (dashed), d_sf (red), avoidance intervals shaded."""
+    fig, axes = _grid(len(pairs), "Scenario 1: distance UAV-obstacle")
+    for ax, (avoided, unavoided) in zip(axes, pairs):
+        _shade(ax, avoided)
+        ax.plot(avoided.data["t"], avoided.data["d"], color=UAV_COLOUR, label="with avoidance")
+        ax.plot(unavoided.data["t"], unavoided.data["d"], color=UAV_COLOUR, ls="--", lw=0.9, label="without")
+        ax.axhline(safety_distance, color=OBSTACLE_COLOUR, lw=1, label="$d_{sf}$")
+        ax.set_yscale("log")
+        ax.set_title(f"{_panel_title(avoided)}: min {avoided.min_distance:.1f} m")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("d [m]")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario2_paths(result: SimulationResult, marks, path: Path) -> Path:
+    """Fig. 7: UAV (solid), virtual target (dashed), attacker (red)."""
+    d = result.data
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.plot(d["x_r"], d["y_r"], color=UAV_COLOUR, label="UAV")
+    ax.plot(d["x_vt"], d["y_vt"], color=TARGET_COLOUR, ls="--", label="virtual target")
+    ax.plot(d["x_o"], d["y_o"], color=OBSTACLE_COLOUR, label="attacker")
+    for t in marks:
+        i = _at(result, t)
+        ax.plot(d["x_r"][i], d["y_r"][i], "o", color=UAV_COLOUR)
+        ax.plot(d["x_vt"][i], d["y_vt"][i], "o", mfc="white", mec="k")
+        ax.plot(d["x_o"][i], d["y_o"][i], "o", color=OBSTACLE_COLOUR)
+        ax.annotate(f"{t:g} s", (d["x_r"][i], d["y_r"][i]), fontsize=7, xytext=(4, -10), textcoords="offset points")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Scenario 2: paths")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario2_rates(result: SimulationResult, target_rate: float, path: Path) -> Path:
+    """Fig. 8: UAV angular rate against the virtual target's."""
+    d = result.data
+    fig, ax = plt.subplots(figsize=(8, 4))
+    _shade(ax, result)
+    ax.plot(d["t"], d["omega_r"], color=UAV_COLOUR, label="$\\omega_r$")
+    ax.plot(d["t"], d["omega_ca"], color=OBSTACLE_COLOUR, lw=0.8, label="$\\omega_{ca}$")
+    ax.axhline(target_rate, color=TARGET_COLOUR, ls="--", label="$\\omega_{vt}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[rad/s]")
+    ax.set_title("Scenario 2: angular rates")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario2_speeds(result: SimulationResult, target_speed: float, path: Path) -> Path:
+    """Fig. 9: UAV speed against the virtual target's."""
+    d = result.data
+    fig, ax = plt.subplots(figsize=(8, 4))
+    _shade(ax, result)
+    ax.plot(d["t"], d["v_r"], color=UAV_COLOUR, label="$V_r$")
+    ax.axhline(target_speed, color=TARGET_COLOUR, ls="--", label="$V_{vt}$")
+    ax.plot(d["t"], d["v_o"], color=OBSTACLE_COLOUR, lw=0.8, label="$V_o$ (attacker)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[m/s]")
+    ax.set_title("Scenario 2: speeds")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def scenario2_distances(result: SimulationResult, unavoided: SimulationResult, path: Path) -> Path:
+    """Fig. 10: UAV-attacker (solid) and target-attacker (dashed) distances, avoidance shaded."""
+    d = result.data
+    fig, ax = plt.subplots(figsize=(8, 4))
+    _shade(ax, result)
+    ax.plot(d["t"], d["d"], color=UAV_COLOUR, label="UAV-attacker")
+    ax.plot(d["t"], np.hypot(d["x_vt"] - d["x_o"], d["y_vt"] - d["y_o"]), color=TARGET_COLOUR, ls="--", label="target-attacker")
+    ax.plot(unavoided.data["t"], unavoided.data["d"], color=UAV_COLOUR, lw=0.7, ls=":", label="UAV-attacker, no avoidance")
+    ax.axhline(result.safety_distance, color=OBSTACLE_COLOUR, lw=1, label="$d_{sf}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("d [m]")
+    ax.set_title(f"Scenario 2: distances (min UAV-attacker {result.min_distance:.1f} m)")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
