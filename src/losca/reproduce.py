@@ -197,7 +197,13 @@ def claims_markdown(claims: list[Claim], scenario1: Scenario, scenario2: Scenari
         "| # | source | paper's statement | measured | verdict |",
         "|---|---|---|---|---|",
     ]
-    lines += [f"| {i} | {c.source} | {c.statement} | {c.measured} | {c.verdict} |" for i, c in enumerate(claims, 1)]
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
+    lines += [
+        f"| {i} | {cell(c.source)} | {cell(c.statement)} | {cell(c.measured)} | {cell(c.verdict)} |"
+        for i, c in enumerate(claims, 1)
+    ]
     lines += ["", "## Reconstruction", ""]
     for s in (scenario1, scenario2):
         lines += [f"**{s.id}** — {s.title}", "", " ".join(s.reconstruction.split()), ""]

@@ -247,17 +247,35 @@ _TAGS = {"straight", "virtual-target", "static", "turn-schedule", "attacker", "t
 _PREFIX = "Value error, "
 
 
-def _describe(error: dict) -> str:
-    loc = ".".join(str(part) for part in error["loc"] if part not in _TAGS)
+def _location(error: dict) -> str:
+    parts = [str(p) for p in error["loc"] if p not in _TAGS and p not in ("float", "int", "bool", "str") and "[" not in str(p)]
+    return ".".join(parts)
+
+
+def _constraint(error: dict) -> str:
     kind = error["type"]
+    if kind == "string_pattern_mismatch":
+        return f"must match {error['ctx']['pattern']} (a lowercase name ending in a version, like 'my-case-v1')"
+    message = error["msg"].replace("Input should be", "must be")
+    return message[0].lower() + message[1:]
+
+
+def _describe(errors: list[dict]) -> str:
+    first = errors[0]
+    loc = _location(first)
+    kind = first["type"]
     if kind == "value_error":
-        return error["msg"].removeprefix(_PREFIX)
+        return first["msg"].removeprefix(_PREFIX)
     if kind == "extra_forbidden":
-        return f"{loc}: unknown key (got {error['input']!r})"
+        return f"{loc}: unknown key (got {first['input']!r})"
     if kind == "missing":
         return f"{loc}: required key is missing"
-    message = error["msg"].replace("Input should be", "must be")
-    return f"{loc} {message[0].lower()}{message[1:]} (got {error['input']!r})"
+    if kind == "union_tag_invalid":
+        return f"{loc}.kind must be one of {first['ctx']['expected_tags']} (got {first['ctx']['tag']!r})"
+    if kind == "union_tag_not_found":
+        return f"{loc}.kind: required key is missing"
+    alternatives = [_constraint(e) for e in errors if _location(e) == loc]
+    return f"{loc} {' or '.join(dict.fromkeys(alternatives))} (got {first['input']!r})"
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
@@ -265,6 +283,5 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        first = exc.errors(include_url=False)[0]
-        raise ScenarioError(f"{source}: {_describe(first)}") from None
+        raise ScenarioError(f"{source}: {_describe(exc.errors(include_url=False))}") from None
 

@@ -1,0 +1,88 @@
+"""The command line end to end: run, reproduce, scenarios."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pyarrow.parquet as pq
+import pytest
+
+from losca.core.layout import RECORD_COLUMNS
+
+
+def losca(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_run_writes_csv_and_summary(tmp_path):
+    proc = losca("run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert {"min_distance", "time_of_min_distance", "avoidance_intervals"} <= set(summary)
+    assert summary["obstacle_speed"] == 18.0
+    assert summary["avoidance_intervals"] == [[33.0, 300.0]]
+    assert json.loads((tmp_path / "o" / "summary.json").read_text()) == summary
+    with open(tmp_path / "o" / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == list(RECORD_COLUMNS)
+    assert len(rows) == 30001
+    assert min(float(r["d"]) for r in rows) >= summary["min_distance"]
+
+
+def test_run_no_avoidance_parquet(tmp_path):
+    proc = losca("run", "paper-scenario-2-v1", "--no-avoidance", "--format", "parquet", "--out", "o", "--json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["avoidance_intervals"] == []
+    table = pq.read_table(tmp_path / "o" / "timeseries.parquet")
+    assert table.column_names == list(RECORD_COLUMNS)
+    assert max(table.column("switch").to_pylist()) == 0.0
+
+
+def test_run_bad_format(tmp_path):
+    proc = losca("run", "paper-scenario-1-v1", "--format", "xlsx", cwd=tmp_path)
+    assert proc.returncode == 2 and "--format must be 'csv' or 'parquet'" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_scenarios_lists_builtins(tmp_path):
+    proc = losca("scenarios", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert "paper-scenario-1-v1" in proc.stdout and "paper-scenario-2-v1" in proc.stdout
+
+
+@pytest.fixture(scope="module")
+def short_reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    proc = losca("reproduce", "--out", str(out), "--horizon-cap", "60", cwd=out)
+    assert proc.returncode == 0, proc.stderr
+    return out, proc.stdout
+
+
+def test_reproduce_writes_figures_summary_and_claims(short_reproduction):
+    out, stdout = short_reproduction
+    names = {p.name for p in out.iterdir()}
+    figures = {f"fig{n:02d}_{s}.png" for n, s in [(3, "paths"), (4, "rates"), (5, "eta"), (6, "distance"), (7, "paths"), (8, "rates"), (9, "speeds"), (10, "distances")]}
+    assert figures | {"summary.json", "claims.md"} <= names
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["cases"]) == 5
+    assert [c["obstacle_speed"] for c in summary["cases"]] == [0.0, 10.0, 18.0, 23.0, None]
+    for case in summary["cases"]:
+        assert set(case) == {"scenario", "obstacle_speed", "min_distance", "time_of_min_distance", "min_distance_without_avoidance"}
+        assert case["min_distance"] > 0
+    assert summary["certificate"]["obstacle_speed_max"] == pytest.approx(0.4430, abs=5e-5)
+    assert "Claims table" in stdout
+
+
+def test_claims_agree_with_the_measured_cases(short_reproduction):
+    out, _ = short_reproduction
+    summary = json.loads((out / "summary.json").read_text())
+    claims = {c["statement"]: c for c in summary["claims"]}
+    for case in summary["cases"][:4]:
+        claim = claims[f"V_o = {case['obstacle_speed']:g} m/s: the distance stays above d_sf = 50 m"]
+        assert claim["verdict"] == ("holds" if case["min_distance"] >= 50.0 else "fails")
+        assert f"{case['min_distance']:.1f} m" in claim["measured"]
+    table = (out / "claims.md").read_text()
+    assert "| verdict |" in table and "## Reconstruction" in table
+    assert table.count("\n| ") >= len(summary["claims"]) + 1

@@ -1,0 +1,120 @@
+"""Zero-order-hold engine: exact arcs, the continuous reference, batch == single, determinism."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from losca.core import layout as L
+from losca.core.engine import simulate_batch
+from losca.core.kinematics import propagate_arc
+from losca.reference import simulate_reference
+from losca.sim import build_problem, run_problem
+from tests.conftest import with_rate
+
+
+@given(
+    st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.floats(-4, 4), st.floats(0, 40), st.floats(-0.5, 0.5), st.floats(0.001, 5)
+)
+def test_arc_keeps_the_turn_centre_and_radius(x, y, psi, v, w, dt):
+    if abs(w) < 1e-3:
+        return
+    x1, y1, psi1 = propagate_arc(x, y, psi, v, w, dt)
+    cx, cy = x - v / w * math.sin(psi), y + v / w * math.cos(psi)
+    assert math.hypot(x1 - cx, y1 - cy) == pytest.approx(abs(v / w), rel=1e-9, abs=1e-9)
+    assert psi1 == pytest.approx(psi + w * dt)
+
+
+def test_arc_straight_limit_is_continuous():
+    straight = np.array(propagate_arc(1.0, 2.0, 0.7, 23.0, 0.0, 0.01))
+    for w in (1e-14, 1e-9, 1e-6, 1e-3):
+        curved = np.array(propagate_arc(1.0, 2.0, 0.7, 23.0, w, 0.01))
+        np.testing.assert_allclose(curved[:2], straight[:2], rtol=0, atol=23 * 0.01 * w * 0.01)
+        assert curved[2] == pytest.approx(0.7 + w * 0.01, abs=1e-15)
+    np.testing.assert_allclose(straight[:2], [1.0 + 0.23 * math.cos(0.7), 2.0 + 0.23 * math.sin(0.7)], rtol=1e-15)
+
+
+@given(st.floats(-0.3, 0.3), st.floats(0.001, 2.0))
+def test_two_half_holds_equal_one_hold(w, dt):
+    a = propagate_arc(*propagate_arc(5.0, -3.0, 0.3, 20.0, w, dt / 2), 20.0, w, dt / 2)
+    b = propagate_arc(5.0, -3.0, 0.3, 20.0, w, dt)
+    np.testing.assert_allclose(a, b, atol=1e-9)
+
+
+def _max_position_error(problem, result):
+    ref = simulate_reference(problem)
+    sample = slice(None, None, 50)
+    states = ref.state(result.data["t"][sample])
+    err_r = np.hypot(states[:, L.X_XR] - result.data["x_r"][sample], states[:, L.X_YR] - result.data["y_r"][sample])
+    err_o = np.hypot(states[:, L.X_XO] - result.data["x_o"][sample], states[:, L.X_YO] - result.data["y_o"][sample])
+    return max(err_r.max(), err_o.max())
+
+
+@pytest.mark.parametrize("speed", [0.0, 10.0, 18.0, 23.0])
+def test_zero_order_hold_at_1khz_matches_continuous_reference(scenario1, speed):
+    problem = build_problem(with_rate(scenario1, 1000.0), obstacle_speed=speed)
+    assert _max_position_error(problem, run_problem(problem)) < 0.1
+
+
+def test_hold_error_converges_at_first_order(scenario1):
+    errors = []
+    for rate in (50.0, 500.0):
+        problem = build_problem(with_rate(scenario1, rate), obstacle_speed=18.0)
+        errors.append(_max_position_error(problem, run_problem(problem)))
+    assert 7.0 < errors[0] / errors[1] < 13.0
+
+
+def test_scenario2_matches_continuous_reference(scenario2):
+    problem = build_problem(with_rate(scenario2, 1000.0))
+    assert _max_position_error(problem, run_problem(problem)) < 0.1
+
+
+def test_detection_switch_reference(scenario1):
+    from losca.scenarios.schema import DetectionSwitch
+
+    avoidance = scenario1.avoidance.model_copy(
+        update={"switch": DetectionSwitch(kind="detection", acquire_range=700.0, release_range=900.0, latched=False)}
+    )
+    scenario = with_rate(scenario1, 1000.0).model_copy(update={"avoidance": avoidance})
+    problem = build_problem(scenario, obstacle_speed=18.0)
+    result = run_problem(problem)
+    assert result.avoidance_intervals, "the detector must acquire"
+    assert _max_position_error(problem, result) < 0.5
+
+
+def _batch(problems):
+    n = len(problems)
+    summaries = np.empty((n, L.NS))
+    simulate_batch(
+        np.stack([p.x0 for p in problems]),
+        np.stack([p.p for p in problems]),
+        np.zeros((n, 0)),
+        np.zeros((n, 0)),
+        problems[0].n_steps,
+        np.zeros(n),
+        summaries,
+    )
+    return summaries
+
+
+def test_batch_row_equals_single_run(scenario1):
+    problems = [build_problem(scenario1, obstacle_speed=v, avoidance=a) for v in (0.0, 10.0, 18.0, 23.0) for a in (True, False)]
+    summaries = _batch(problems)
+    for problem, row in zip(problems, summaries):
+        single = run_problem(problem)
+        assert abs(row[L.S_MIN_D] - single.min_distance) <= 1e-9
+        assert abs(row[L.S_T_MIN_D] - single.time_of_min_distance) <= 1e-9
+
+
+def test_same_input_same_bits(scenario2):
+    a, b = run_problem(build_problem(scenario2)), run_problem(build_problem(scenario2))
+    for name in L.RECORD_COLUMNS:
+        assert a.data[name].tobytes() == b.data[name].tobytes()
+
+
+def test_min_distance_is_not_above_the_samples(scenario1):
+    result = run_problem(build_problem(scenario1, obstacle_speed=23.0))
+    assert result.min_distance <= result.data["d"].min()
+    assert result.min_distance > result.data["d"].min() - 0.3

@@ -1,0 +1,106 @@
+"""Laws and their saturation, and the switch."""
+
+import inspect
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from losca.core import layout as L
+from losca.core.laws import (
+    attacker_speed,
+    attacker_turn_rate,
+    los_law,
+    paper_law,
+    saturate,
+    tracking_speed,
+    tracking_turn_rate,
+)
+from losca.core.switching import update_switch
+from losca.sim import build_problem, run_problem
+
+finite = st.floats(-1e4, 1e4)
+angle = st.floats(-10, 10)
+
+
+def test_paper_law_signs():
+    assert paper_law(0.0, math.pi / 2, 1.1, 1.0) == pytest.approx(0.0)  # tangent, obstacle on the left
+    assert paper_law(0.2, math.pi / 2, 1.1, 1.0) == pytest.approx(-0.22)  # eta > 0: turn away (right)
+    assert paper_law(math.pi, math.pi / 2, 1.1, -1.0) == pytest.approx(0.0)  # mirrored: obstacle on the right
+
+
+def test_los_law_sees_no_range_or_obstacle_velocity():
+    names = set(inspect.signature(los_law.py_func).parameters)
+    assert names == {"t", "psi_r", "lam", "p"}
+
+
+@given(finite, finite, angle, finite, finite, angle)
+def test_tracking_laws_saturate(xr, yr, psir, xv, yv, psiv):
+    v = tracking_speed(xr, yr, psir, xv, yv, psiv, 23.0, 10.0, 18.0, 32.0)
+    w = tracking_turn_rate(xr, yr, psir, xv, yv, psiv, 0.1, 10.0, 7.0, 0.2)
+    assert 18.0 <= v <= 32.0
+    assert -0.2 <= w <= 0.2
+
+
+@given(finite, finite, angle, finite, finite)
+def test_attacker_laws_saturate(xo, yo, psio, xr, yr):
+    assert 18.0 <= attacker_speed(xo, yo, psio, xr, yr, 10.0, 18.0, 32.0) <= 32.0
+    assert -0.2 <= attacker_turn_rate(xo, yo, psio, xr, yr, 10.0, 0.2) <= 0.2
+
+
+def test_tracking_on_target_gives_feedforward():
+    assert tracking_speed(0, 0, 0.3, 0, 0, 0.3, 23.0, 10.0, 18.0, 32.0) == pytest.approx(23.0)
+    assert tracking_turn_rate(0, 0, 0.3, 0, 0, 0.3, 0.1, 10.0, 7.0, 0.2) == pytest.approx(0.1)
+
+
+def test_attacker_turns_toward_the_uav():
+    assert attacker_turn_rate(0.0, 0.0, 0.0, 100.0, 50.0, 10.0, 0.2) > 0  # UAV to the left: turn left
+    assert attacker_turn_rate(0.0, 0.0, 0.0, 100.0, -50.0, 10.0, 0.2) < 0
+
+
+def test_saturate():
+    assert saturate(5.0, -1.0, 1.0) == 1.0 and saturate(-5.0, -1.0, 1.0) == -1.0 and saturate(0.5, -1.0, 1.0) == 0.5
+
+
+def test_total_turn_rate_saturated_in_runs(scenario1, scenario2):
+    for result in (run_problem(build_problem(scenario1, obstacle_speed=23.0)), run_problem(build_problem(scenario2))):
+        assert np.abs(result.data["omega_r"]).max() <= 0.2
+        assert np.abs(result.data["omega_r"]).max() == pytest.approx(0.2)  # the bound is reached
+        assert result.data["v_r"].min() >= 18.0 and result.data["v_r"].max() <= 32.0
+
+
+def _switch_params(**values):
+    p = np.zeros(L.NP)
+    for key, value in values.items():
+        p[getattr(L, key)] = value
+    return p
+
+
+def test_time_switch():
+    p = _switch_params(P_SWITCH=L.SWITCH_TIME, P_T_ON=10.0, P_T_OFF=20.0)
+    assert [update_switch(t, 0.0, 0.0, p) for t in (9.99, 10.0, 19.99, 20.0)] == [0.0, 1.0, 1.0, 0.0]
+
+
+def test_detection_switch_hysteresis():
+    p = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_R_ACQ=500.0, P_R_REL=800.0, P_LATCHED=0.0)
+    on = 0.0
+    trace = []
+    for d in (900.0, 600.0, 500.0, 700.0, 800.0, 800.1, 700.0):
+        on = update_switch(0.0, d, on, p)
+        trace.append(on)
+    assert trace == [0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0]
+
+
+def test_detection_switch_latched():
+    p = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_R_ACQ=500.0, P_R_REL=500.0, P_LATCHED=1.0)
+    assert update_switch(0.0, 1e6, 1.0, p) == 1.0
+    assert update_switch(0.0, 499.0, 0.0, p) == 1.0
+
+
+def test_switch_recorded_every_step(scenario1):
+    result = run_problem(build_problem(scenario1))
+    t, switch = result.data["t"], result.data["switch"]
+    assert np.all(switch[t < 33.0] == 0.0) and np.all(switch[t >= 33.0] == 1.0)
+    assert result.avoidance_intervals == [(33.0, 300.0)]
