@@ -9,8 +9,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from losca.core import layout as L
+from losca import load_scenario
 from losca.core.laws import (
     attacker_speed,
+    law_params,
     attacker_turn_rate,
     los_law,
     paper_law,
@@ -18,7 +20,7 @@ from losca.core.laws import (
     tracking_speed,
     tracking_turn_rate,
 )
-from losca.core.switching import update_switch
+from losca.core.switching import switch_params, update_switch
 from losca.sim import build_problem, run_problem
 
 finite = st.floats(-1e4, 1e4)
@@ -33,7 +35,9 @@ def test_paper_law_signs():
 
 def test_los_law_sees_no_range_or_obstacle_velocity():
     names = set(inspect.signature(los_law.py_func).parameters)
-    assert names == {"t", "psi_r", "lam", "p"}
+    assert names == {"t", "psi_r", "lam", "law"}
+    law = law_params(build_problem(load_scenario("paper-scenario-1-v1")).p)
+    assert len(law) == 3  # code, gain, side: no range, no obstacle velocity
 
 
 @given(finite, finite, angle, finite, finite, angle)
@@ -75,7 +79,7 @@ def _switch_params(**values):
     p = np.zeros(L.NP)
     for key, value in values.items():
         p[getattr(L, key)] = value
-    return p
+    return switch_params(p)
 
 
 def test_time_switch():

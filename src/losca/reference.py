@@ -13,7 +13,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .core import layout as L
-from .core.engine import NU, U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands
+from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, obstacle_params, scheduled_rate, uav_params
+from .core.laws import law_params
+from .core.switching import switch_params
 from .core.geometry import distance
 from .core.switching import update_switch
 from .errors import ParameterError
@@ -45,11 +47,11 @@ class ReferenceSolution:
 
 def _rhs_factory(problem: Problem, switch_on: float):
     p, st, sw = problem.p, problem.schedule_t, problem.schedule_w
-    u = np.empty(NU)
+    uav, law, obstacle = uav_params(p), law_params(p), obstacle_params(p)
     virtual_target = int(p[L.P_TASK]) == L.TASK_VIRTUAL_TARGET
 
     def rhs(t, x):
-        commands(t, x, switch_on, p, st, sw, u)
+        u = commands(t, tuple(x), switch_on, uav, law, obstacle, scheduled_rate(t, st, sw))
         dx = np.zeros(L.NX)
         dx[L.X_XR] = u[U_VR] * math.cos(x[L.X_PSIR])
         dx[L.X_YR] = u[U_VR] * math.sin(x[L.X_PSIR])
@@ -76,7 +78,8 @@ def simulate_reference(problem: Problem, *, rtol: float = 1e-11, atol: float = 1
         breaks.update(v for v in (p[L.P_T_ON], p[L.P_T_OFF]) if 0.0 < v < horizon)
     breaks.update(float(v) for v in problem.schedule_t if 0.0 < v < horizon)
     t, x = 0.0, problem.x0.copy()
-    on = update_switch(0.0, distance(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO]), 0.0, p)
+    switch = switch_params(p)
+    on = update_switch(0.0, distance(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO]), 0.0, switch)
     segments, n_eval = [], 0
     while t < horizon:
         t_end = min(b for b in breaks if b > t)
@@ -106,5 +109,5 @@ def simulate_reference(problem: Problem, *, rtol: float = 1e-11, atol: float = 1
         if sol.status == 1:
             on = 1.0 - on
         elif mode == L.SWITCH_TIME:
-            on = update_switch(t, 0.0, on, p)
+            on = update_switch(t, 0.0, on, switch)
     return ReferenceSolution(segments, n_eval)

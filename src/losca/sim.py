@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from .core import layout as L
-from .core.engine import NU, U_VR, commands, simulate_kernel
+from .core.engine import U_VR, commands, obstacle_params, simulate_kernel, uav_params
+from .core.laws import law_params
 from .errors import ScenarioError
 from .geometry import min_miss_heading
 from .jsonio import write_json
@@ -75,7 +76,27 @@ def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
     else:
         p[L.P_LAW] = L.LAW_NONE
         p[L.P_SWITCH] = L.SWITCH_NEVER
+    p[L.P_STOP_RANGE] = math.inf
+    p[L.P_STOP_DISTANCE] = 0.0
+    if task.kind == "virtual-target":
+        nominal_path(p, task.x, task.y, task.heading, task.speed, task.turn_rate)
+    else:
+        nominal_path(p, uav.x, uav.y, uav.heading, uav.speed, task.turn_rate)
     return p
+
+
+def nominal_path(p: np.ndarray, x: float, y: float, heading: float, speed: float, turn_rate: float) -> None:
+    """Store in ``p`` the nominal path (line or circle) the cross-track deviation is measured from."""
+    if turn_rate == 0.0 or speed == 0.0:
+        p[L.P_PATH_X], p[L.P_PATH_Y] = x, y
+        p[L.P_PATH_UX], p[L.P_PATH_UY] = math.cos(heading), math.sin(heading)
+        p[L.P_PATH_RADIUS] = 0.0
+    else:
+        radius = speed / turn_rate
+        p[L.P_PATH_X] = x - radius * math.sin(heading)
+        p[L.P_PATH_Y] = y + radius * math.cos(heading)
+        p[L.P_PATH_UX] = p[L.P_PATH_UY] = 0.0
+        p[L.P_PATH_RADIUS] = abs(radius)
 
 
 def _uav_state(scenario: Scenario) -> np.ndarray:
@@ -101,8 +122,7 @@ def _place_obstacle(scenario: Scenario, x: np.ndarray, p: np.ndarray, speed: flo
     n = round(at.time / p[L.P_DT])
     empty = np.empty(0)
     at_t = simulate_kernel(x, nominal, empty, empty, n, 0.0, np.empty((0, L.NR)), np.empty(L.NS))
-    u = np.empty(NU)
-    commands(n * p[L.P_DT], at_t, 0.0, nominal, empty, empty, u)
+    u = commands(n * p[L.P_DT], tuple(at_t), 0.0, uav_params(nominal), law_params(nominal), obstacle_params(nominal), 0.0)
     if at.heading == "min-miss":
         heading = min_miss_heading(at.bearing, at.range, at_t[L.X_PSIR], u[U_VR], speed)
     else:

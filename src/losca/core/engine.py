@@ -1,7 +1,10 @@
 """The simulation kernels: commands at one instant, one zero-order-hold step, a run, a batch.
 
 One physics: the single run (``losca.sim``), the continuous reference (``losca.reference``) and the
-batch loop below all evaluate :func:`commands` and propagate with :func:`hold_step`.
+batch loop below all evaluate :func:`commands`; the runs propagate with :func:`hold_step`.
+
+The hot functions take and return scalars and tuples only: numba reference-counts every array
+argument on every call (about 14 ns each), which would dominate a step.
 """
 
 import math
@@ -9,12 +12,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .geometry import distance, eta_angle, los_angle, wrap_angle
-from .kinematics import propagate_arc
-from .switching import update_switch
+from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
+from .kinematics import propagate_arc_dir
 from .laws import (
     attacker_speed,
     attacker_turn_rate,
+    law_params,
     los_law,
     saturate,
     tracking_speed,
@@ -22,6 +25,13 @@ from .laws import (
 )
 from .layout import (
     NR,
+    OBS_ETA_OMEGA,
+    OBS_ETA_V,
+    OBS_KIND,
+    OBS_OMEGA_MAX,
+    OBS_SPEED,
+    OBS_SPEED_MAX,
+    OBS_SPEED_MIN,
     OBSTACLE_ATTACKER,
     OBSTACLE_STATIC,
     OBSTACLE_TURN_SCHEDULE,
@@ -36,6 +46,14 @@ from .layout import (
     P_OBSTACLE,
     P_OMEGA_MAX,
     P_OMEGA_TR,
+    P_PATH_RADIUS,
+    P_PATH_UX,
+    P_PATH_UY,
+    P_PATH_X,
+    P_PATH_Y,
+    P_STOP_AFTER,
+    P_STOP_DISTANCE,
+    P_STOP_RANGE,
     P_TASK,
     P_VO,
     P_VO_MAX,
@@ -45,11 +63,26 @@ from .layout import (
     P_VR_MIN,
     P_VT_RATE,
     P_VT_SPEED,
+    S_FIRST_ON,
+    S_MAX_DEVIATION,
     S_MIN_D,
+    S_PATH_LENGTH,
     S_STEPS,
     S_STEPS_ON,
     S_T_MIN_D,
     TASK_VIRTUAL_TARGET,
+    UAV_BTR,
+    UAV_ETA_OMEGA,
+    UAV_ETA_V,
+    UAV_M_GAIN,
+    UAV_OMEGA_MAX,
+    UAV_OMEGA_TR,
+    UAV_SPEED,
+    UAV_SPEED_MAX,
+    UAV_SPEED_MIN,
+    UAV_TASK,
+    UAV_VT_RATE,
+    UAV_VT_SPEED,
     X_PSIO,
     X_PSIR,
     X_PSIVT,
@@ -60,21 +93,38 @@ from .layout import (
     X_YR,
     X_YVT,
 )
+from .switching import switch_params, update_switch
 
-# commands vector u (returned by `commands`)
+# commands tuple returned by `commands`
 U_VR = 0
 U_OMEGA_TR = 1
 U_OMEGA_CA = 2
 U_OMEGA_R = 3
 U_VO = 4
 U_OMEGA_O = 5
-U_LAMBDA = 6
-NU = 7
+
+
+@njit(cache=True)
+def uav_params(p):
+    """The UAV's parameter tuple (indices UAV_*) from the parameter vector."""
+    return (
+        p[P_TASK], p[P_VR], p[P_VR_MIN], p[P_VR_MAX], p[P_OMEGA_MAX], p[P_OMEGA_TR],
+        p[P_VT_SPEED], p[P_VT_RATE], p[P_ETA_V], p[P_ETA_OMEGA], p[P_M_GAIN], p[P_BTR],
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def obstacle_params(p):
+    """The obstacle's parameter tuple (indices OBS_*) from the parameter vector."""
+    return (p[P_OBSTACLE], p[P_VO], p[P_VO_MIN], p[P_VO_MAX], p[P_BO], p[P_ETA_VO], p[P_ETA_WO])
 
 
 @njit(cache=True)
 def scheduled_rate(t, schedule_t, schedule_w):
-    """Piecewise-constant turn rate: ``schedule_w[i]`` from ``schedule_t[i]`` on, 0 before the first."""
+    """Piecewise-constant turn rate: ``schedule_w[i]`` from ``schedule_t[i]`` on, 0 before the first.
+
+    NaN times pad a schedule and are never reached.
+    """
     rate = 0.0
     for i in range(schedule_t.shape[0]):
         if t >= schedule_t[i]:
@@ -85,83 +135,85 @@ def scheduled_rate(t, schedule_t, schedule_w):
 
 
 @njit(cache=True)
-def commands(t, x, switch_on, p, schedule_t, schedule_w, u):
-    """Evaluate every law at time ``t`` for state ``x`` and write the commands into ``u``.
+def commands(t, x, switch_on, uav, law, obstacle, scheduled_turn_rate):
+    """Every law evaluated at time ``t`` for the state tuple ``x``.
 
-    The avoidance law receives (t, psi_r, lambda) only. Total UAV turn rate saturated, Eq. (13).
+    The avoidance law receives (t, psi_r, lambda, law tuple) only, and lambda is measured only while
+    the switch is on. Total UAV turn rate saturated, Eq. (13).
+
+    Returns
+    -------
+    tuple
+        (V_r [m/s], omega_tr, omega_ca, omega_r [rad/s], V_o [m/s], omega_o [rad/s]), indices U_*.
     """
     x_r = x[X_XR]
     y_r = x[X_YR]
     psi_r = x[X_PSIR]
-    if int(p[P_TASK]) == TASK_VIRTUAL_TARGET:
+    if int(uav[UAV_TASK]) == TASK_VIRTUAL_TARGET:
         v_r = tracking_speed(
-            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT], p[P_VT_SPEED], p[P_ETA_V], p[P_VR_MIN], p[P_VR_MAX]
-        )
+            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT],
+            uav[UAV_VT_SPEED], uav[UAV_ETA_V], uav[UAV_SPEED_MIN], uav[UAV_SPEED_MAX],
+        )  # fmt: skip
         omega_tr = tracking_turn_rate(
-            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT], p[P_VT_RATE], p[P_ETA_OMEGA], p[P_M_GAIN], p[P_BTR]
-        )
+            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT],
+            uav[UAV_VT_RATE], uav[UAV_ETA_OMEGA], uav[UAV_M_GAIN], uav[UAV_BTR],
+        )  # fmt: skip
     else:
-        v_r = p[P_VR]
-        omega_tr = p[P_OMEGA_TR]
-    lam = los_angle(x_r, y_r, x[X_XO], x[X_YO])
-    omega_ca = los_law(t, psi_r, lam, p) if switch_on != 0.0 else 0.0
-    b = p[P_OMEGA_MAX]
+        v_r = uav[UAV_SPEED]
+        omega_tr = uav[UAV_OMEGA_TR]
+    omega_ca = 0.0
+    if switch_on != 0.0:
+        omega_ca = los_law(t, psi_r, los_angle(x_r, y_r, x[X_XO], x[X_YO]), law)
+    b = uav[UAV_OMEGA_MAX]
     omega_r = saturate(omega_tr + omega_ca, -b, b)
 
-    kind = int(p[P_OBSTACLE])
+    kind = int(obstacle[OBS_KIND])
     if kind == OBSTACLE_STATIC:
         v_o = 0.0
         omega_o = 0.0
     elif kind == OBSTACLE_ATTACKER:
-        v_o = attacker_speed(x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, p[P_ETA_VO], p[P_VO_MIN], p[P_VO_MAX])
-        omega_o = attacker_turn_rate(x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, p[P_ETA_WO], p[P_BO])
+        v_o = attacker_speed(
+            x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, obstacle[OBS_ETA_V], obstacle[OBS_SPEED_MIN], obstacle[OBS_SPEED_MAX]
+        )
+        omega_o = attacker_turn_rate(x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, obstacle[OBS_ETA_OMEGA], obstacle[OBS_OMEGA_MAX])
     elif kind == OBSTACLE_TURN_SCHEDULE:
-        v_o = p[P_VO]
-        omega_o = scheduled_rate(t, schedule_t, schedule_w)
+        v_o = obstacle[OBS_SPEED]
+        omega_o = scheduled_turn_rate
     else:
-        v_o = p[P_VO]
+        v_o = obstacle[OBS_SPEED]
         omega_o = 0.0
-    u[U_VR] = v_r
-    u[U_OMEGA_TR] = omega_tr
-    u[U_OMEGA_CA] = omega_ca
-    u[U_OMEGA_R] = omega_r
-    u[U_VO] = v_o
-    u[U_OMEGA_O] = omega_o
-    u[U_LAMBDA] = lam
+    return (v_r, omega_tr, omega_ca, omega_r, v_o, omega_o)
 
 
 @njit(cache=True)
-def hold_step(x, u, p, dt):
-    """Propagate every vehicle exactly over one hold of length ``dt`` with the commands ``u``."""
-    xr, yr, psir = propagate_arc(x[X_XR], x[X_YR], x[X_PSIR], u[U_VR], u[U_OMEGA_R], dt)
-    x[X_XR] = xr
-    x[X_YR] = yr
-    x[X_PSIR] = wrap_angle(psir)
-    xo, yo, psio = propagate_arc(x[X_XO], x[X_YO], x[X_PSIO], u[U_VO], u[U_OMEGA_O], dt)
-    x[X_XO] = xo
-    x[X_YO] = yo
-    x[X_PSIO] = wrap_angle(psio)
-    if int(p[P_TASK]) == TASK_VIRTUAL_TARGET:
-        xv, yv, psiv = propagate_arc(x[X_XVT], x[X_YVT], x[X_PSIVT], p[P_VT_SPEED], p[P_VT_RATE], dt)
-        x[X_XVT] = xv
-        x[X_YVT] = yv
-        x[X_PSIVT] = wrap_angle(psiv)
+def heading_directions(x):
+    """(cos, sin) of the UAV, obstacle and virtual-target headings of ``x``: the companion of :func:`hold_step`."""
+    return (
+        math.cos(x[X_PSIR]), math.sin(x[X_PSIR]),
+        math.cos(x[X_PSIO]), math.sin(x[X_PSIO]),
+        math.cos(x[X_PSIVT]), math.sin(x[X_PSIVT]),
+    )  # fmt: skip
 
 
 @njit(cache=True)
-def _segment_closest(ax, ay, bx, by):
-    """Closest approach to the origin of the segment from relative position a to b: (dist, fraction)."""
-    ex = bx - ax
-    ey = by - ay
-    ee = ex * ex + ey * ey
-    s = 0.0
-    if ee > 0.0:
-        s = min(1.0, max(0.0, -(ax * ex + ay * ey) / ee))
-    return math.hypot(ax + s * ex, ay + s * ey), s
+def hold_step(x, dirs, u, uav, dt):
+    """Propagate every vehicle exactly over one hold of length ``dt`` with the commands ``u``.
+
+    ``dirs`` carries (cos, sin) of the three headings (see :func:`propagate_arc_dir`). Returns the new
+    state tuple (headings wrapped to (-pi, pi]) and the new ``dirs``.
+    """
+    xr, yr, psir, cr, sr = propagate_arc_dir(x[X_XR], x[X_YR], x[X_PSIR], dirs[0], dirs[1], u[U_VR], u[U_OMEGA_R], dt)
+    xo, yo, psio, co, so = propagate_arc_dir(x[X_XO], x[X_YO], x[X_PSIO], dirs[2], dirs[3], u[U_VO], u[U_OMEGA_O], dt)
+    xv, yv, psiv, cv, sv = x[X_XVT], x[X_YVT], x[X_PSIVT], dirs[4], dirs[5]
+    if int(uav[UAV_TASK]) == TASK_VIRTUAL_TARGET:
+        xv, yv, psiv, cv, sv = propagate_arc_dir(xv, yv, psiv, cv, sv, uav[UAV_VT_SPEED], uav[UAV_VT_RATE], dt)
+    state = (xr, yr, wrap_angle(psir), xo, yo, wrap_angle(psio), xv, yv, wrap_angle(psiv))
+    return state, (cr, sr, co, so, cv, sv)
 
 
 @njit(cache=True)
 def _record_row(out, i, t, x, u, switch_on):
+    lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
     out[i, 0] = t
     out[i, 1] = x[X_XR]
     out[i, 2] = x[X_YR]
@@ -174,8 +226,8 @@ def _record_row(out, i, t, x, u, switch_on):
     out[i, 9] = x[X_XVT]
     out[i, 10] = x[X_YVT]
     out[i, 11] = x[X_PSIVT]
-    out[i, 12] = u[U_LAMBDA]
-    out[i, 13] = eta_angle(x[X_PSIR], u[U_LAMBDA])
+    out[i, 12] = lam
+    out[i, 13] = eta_angle(x[X_PSIR], lam)
     out[i, 14] = distance(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
     out[i, 15] = u[U_OMEGA_TR]
     out[i, 16] = u[U_OMEGA_CA]
@@ -186,11 +238,13 @@ def _record_row(out, i, t, x, u, switch_on):
 
 @njit(cache=True)
 def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, summary):
-    """Fly ``n_steps`` control periods from ``x0`` under zero-order hold.
+    """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold.
 
     At each step t_i = i dt: update the switch from the detector, evaluate :func:`commands`, record,
-    propagate exactly to t_{i+1}. The minimum distance is taken over each hold's relative chord,
-    not only at the samples.
+    propagate exactly to t_{i+1} with :func:`hold_step`. The minimum distance is taken over each
+    hold's relative chord (the relative motion is linear to within O(omega dt^2)), not only at the
+    samples. The run stops early once resolved: from t = p[P_STOP_AFTER] on, with the range opening
+    beyond p[P_STOP_RANGE], or with the range below p[P_STOP_DISTANCE].
 
     Parameters
     ----------
@@ -198,47 +252,102 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
         Initial state (not modified).
     record : ndarray (n_steps + 1, NR) or (0, NR)
         Time series written here when it has rows; row i holds the state at t_i and the commands
-        computed there (the last row's commands are not applied).
+        computed there (the last row's commands are not applied). Rows after an early stop are NaN.
     summary : ndarray (NS,)
         Receives the S_* summary.
+
+    Returns
+    -------
+    ndarray (NX,)
+        The state at the last step flown.
     """
     dt = p[P_DT]
-    x = x0.copy()
-    u = np.empty(NU)
+    uav = uav_params(p)
+    law = law_params(p)
+    obstacle = obstacle_params(p)
+    sw = switch_params(p)
+    scheduled = int(obstacle[OBS_KIND]) == OBSTACLE_TURN_SCHEDULE
+    path_x, path_y, path_ux, path_uy, path_radius = p[P_PATH_X], p[P_PATH_Y], p[P_PATH_UX], p[P_PATH_UY], p[P_PATH_RADIUS]
+    stop_range, stop_after, stop_distance = p[P_STOP_RANGE], p[P_STOP_AFTER], p[P_STOP_DISTANCE]
+    x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8])
+    dirs = heading_directions(x)
     keep = record.shape[0] > 0
     on = switch0
-    min_d = distance(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
+    ax = x[X_XO] - x[X_XR]
+    ay = x[X_YO] - x[X_YR]
+    d = math.sqrt(ax * ax + ay * ay)
+    min_d = d
     t_min = 0.0
     steps_on = 0
+    first_on = math.inf
+    max_dev = 0.0
+    path = 0.0
+    flown = n_steps
     for i in range(n_steps + 1):
         t = i * dt
-        d = distance(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
-        on = update_switch(t, d, on, p)
-        commands(t, x, on, p, schedule_t, schedule_w, u)
+        on = update_switch(t, d, on, sw)
+        rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
+        u = commands(t, x, on, uav, law, obstacle, rate)
+        dev = cross_track(x[X_XR], x[X_YR], path_x, path_y, path_ux, path_uy, path_radius)
+        if dev > max_dev:
+            max_dev = dev
         if keep:
             _record_row(record, i, t, x, u, on)
         if i == n_steps:
             break
         if on != 0.0:
             steps_on += 1
-        ax = x[X_XO] - x[X_XR]
-        ay = x[X_YO] - x[X_YR]
-        hold_step(x, u, p, dt)
-        seg_d, s = _segment_closest(ax, ay, x[X_XO] - x[X_XR], x[X_YO] - x[X_YR])
+            if first_on == math.inf:
+                first_on = t
+        x, dirs = hold_step(x, dirs, u, uav, dt)
+        path += u[U_VR] * dt
+        bx = x[X_XO] - x[X_XR]
+        by = x[X_YO] - x[X_YR]
+        ex = bx - ax
+        ey = by - ay
+        ee = ex * ex + ey * ey
+        frac = 0.0
+        if ee > 0.0:
+            frac = min(1.0, max(0.0, -(ax * ex + ay * ey) / ee))
+        cx = ax + frac * ex
+        cy = ay + frac * ey
+        seg_d = math.sqrt(cx * cx + cy * cy)
         if seg_d < min_d:
             min_d = seg_d
-            t_min = t + s * dt
+            t_min = t + frac * dt
+        d_next = math.sqrt(bx * bx + by * by)
+        if (d_next > stop_range and d_next > d and t >= stop_after) or d_next < stop_distance:
+            flown = i + 1
+            if keep:
+                t_end = flown * dt
+                on = update_switch(t_end, d_next, on, sw)
+                rate = scheduled_rate(t_end, schedule_t, schedule_w) if scheduled else 0.0
+                _record_row(record, flown, t_end, x, commands(t_end, x, on, uav, law, obstacle, rate), on)
+                record[flown + 1 :, :] = np.nan
+            break
+        ax = bx
+        ay = by
+        d = d_next
     summary[S_MIN_D] = min_d
     summary[S_T_MIN_D] = t_min
     summary[S_STEPS_ON] = steps_on
-    summary[S_STEPS] = n_steps
-    return x
+    summary[S_STEPS] = flown
+    summary[S_MAX_DEVIATION] = max_dev
+    summary[S_PATH_LENGTH] = path
+    summary[S_FIRST_ON] = first_on
+    out = np.empty(len(x0))
+    for k in range(len(x0)):
+        out[k] = x[k]
+    return out
 
 
 @njit(cache=True, parallel=True)
 def simulate_batch(x0, p, schedule_t, schedule_w, n_steps, switch0, summaries):
-    """Fly every row of ``x0`` / ``p`` with :func:`simulate_kernel`, in parallel over encounters."""
+    """Fly every row of ``x0`` / ``p`` with :func:`simulate_kernel`, in parallel over encounters.
+
+    ``schedule_t`` / ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first
+    NaN time (pad with NaN).
+    """
     empty = np.empty((0, NR))
     for j in prange(x0.shape[0]):
         simulate_kernel(x0[j], p[j], schedule_t[j], schedule_w[j], n_steps, switch0[j], empty, summaries[j])
-

@@ -11,6 +11,8 @@ HALF_PI = 0.5 * math.pi
 @njit(cache=True)
 def wrap_angle(a):
     """Wrap an angle to (-pi, pi] [rad]."""
+    if -math.pi < a <= math.pi:
+        return a
     return a - TWO_PI * math.ceil((a - math.pi) / TWO_PI)
 
 
@@ -23,7 +25,9 @@ def los_angle(x_r, y_r, x_o, y_o):
 @njit(cache=True)
 def distance(x_r, y_r, x_o, y_o):
     """UAV-obstacle distance d [m]."""
-    return math.hypot(x_o - x_r, y_o - y_r)
+    dx = x_o - x_r
+    dy = y_o - y_r
+    return math.sqrt(dx * dx + dy * dy)
 
 
 @njit(cache=True)
@@ -67,3 +71,14 @@ def avoidance_state_rate(x1, x2, d_d, v_r, psi_r, v_o, psi_o, omega_r):
     x1_dot = (-v_r * math.cos(eta) * x2 + omega_r + v_o * math.cos(rel) * x2) / d_d
     x2_dot = x2 * x2 * v_r * math.sin(eta) - x2 * x2 * v_o * math.sin(rel)
     return x1_dot, x2_dot
+
+
+@njit(cache=True)
+def cross_track(x, y, px, py, ux, uy, radius):
+    """Distance of (x, y) from a straight line (point p, unit direction u) or, for radius > 0, from the
+    circle of that radius centred at p [m]."""
+    dx = x - px
+    dy = y - py
+    if radius > 0.0:
+        return abs(math.sqrt(dx * dx + dy * dy) - radius)
+    return abs(ux * dy - uy * dx)

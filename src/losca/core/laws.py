@@ -9,7 +9,7 @@ import math
 from numba import njit
 
 from .geometry import HALF_PI, wrap_angle
-from .layout import LAW_PAPER, P_K, P_LAW, P_SIDE
+from .layout import LAW_CODE, LAW_K, LAW_PAPER, LAW_SIDE, P_K, P_LAW, P_SIDE
 
 
 @njit(cache=True)
@@ -42,10 +42,16 @@ def paper_law(psi_r, lam, k, side):
 
 
 @njit(cache=True)
-def los_law(t, psi_r, lam, p):
-    """Dispatch the configured LOS-only avoidance law: (time, heading, bearing, params) -> omega_ca."""
-    if int(p[P_LAW]) == LAW_PAPER:
-        return paper_law(psi_r, lam, p[P_K], p[P_SIDE])
+def law_params(p):
+    """The law's parameter tuple (indices LAW_*) from the parameter vector."""
+    return (p[P_LAW], p[P_K], p[P_SIDE])
+
+
+@njit(cache=True)
+def los_law(t, psi_r, lam, law):
+    """Dispatch the configured LOS-only avoidance law: (time, heading, bearing, law tuple) -> omega_ca [rad/s]."""
+    if int(law[LAW_CODE]) == LAW_PAPER:
+        return paper_law(psi_r, lam, law[LAW_K], law[LAW_SIDE])
     return 0.0
 
 

@@ -63,7 +63,50 @@ P_VO_MAX = 25
 P_BO = 26  # attacker turn-rate bound [rad/s]
 P_ETA_VO = 27  # attacker speed gain
 P_ETA_WO = 28  # attacker turn gain
-NP = 29
+P_STOP_RANGE = 29  # early stop: range opening beyond this [m] (inf: never)
+P_STOP_AFTER = 30  # early stop allowed only from this time on [s]
+P_STOP_DISTANCE = 31  # early stop: range below this (a collision) [m] (0: never)
+P_PATH_X = 32  # nominal path for the cross-track deviation: a point of the line, or the circle's centre [m]
+P_PATH_Y = 33
+P_PATH_UX = 34  # line direction (unit vector), unused for a circle
+P_PATH_UY = 35
+P_PATH_RADIUS = 36  # circle radius [m]; 0 for a straight line
+NP = 37
+
+# ---- parameter groups handed to the hot functions (tuples of floats: numba passes them by value,
+# whereas every array argument costs a reference-count round trip per call) ---------------------
+# law tuple: what an LOS-only law may know besides time, heading and bearing
+LAW_CODE = 0
+LAW_K = 1
+LAW_SIDE = 2
+# switch tuple
+SW_MODE = 0
+SW_T_ON = 1
+SW_T_OFF = 2
+SW_R_ACQ = 3
+SW_R_REL = 4
+SW_LATCHED = 5
+# UAV tuple
+UAV_TASK = 0
+UAV_SPEED = 1
+UAV_SPEED_MIN = 2
+UAV_SPEED_MAX = 3
+UAV_OMEGA_MAX = 4
+UAV_OMEGA_TR = 5
+UAV_VT_SPEED = 6
+UAV_VT_RATE = 7
+UAV_ETA_V = 8
+UAV_ETA_OMEGA = 9
+UAV_M_GAIN = 10
+UAV_BTR = 11
+# obstacle tuple
+OBS_KIND = 0
+OBS_SPEED = 1
+OBS_SPEED_MIN = 2
+OBS_SPEED_MAX = 3
+OBS_OMEGA_MAX = 4
+OBS_ETA_V = 5
+OBS_ETA_OMEGA = 6
 
 # ---- recorded time-series columns -----------------------------------------------------------
 RECORD_COLUMNS = (
@@ -94,5 +137,8 @@ NR = len(RECORD_COLUMNS)
 S_MIN_D = 0  # minimum distance [m]
 S_T_MIN_D = 1  # time of the minimum distance [s]
 S_STEPS_ON = 2  # number of control steps with avoidance on
-S_STEPS = 3  # number of control steps flown
-NS = 4
+S_STEPS = 3  # number of control steps flown (fewer than asked after an early stop)
+S_MAX_DEVIATION = 4  # maximum cross-track deviation from the nominal path, at the samples [m]
+S_PATH_LENGTH = 5  # UAV path length flown [m]
+S_FIRST_ON = 6  # time the avoidance first switched on [s] (inf: never)
+NS = 7
