@@ -157,6 +157,57 @@ def reproduce(
     console.print(f"wrote {len(result.files)} files to {out} in {time.perf_counter() - start:.1f} s")
 
 
+@app.command()
+def campaign(
+    spec: str = typer.Argument(..., help="Built-in campaign id or path to a campaign TOML file."),
+    n: int = typer.Option(10_000, "--n", help="Paired encounters (each flown with and without avoidance)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the campaign's SeedSequence."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Threads (local) or Dask worker processes (--dask local)."),
+    dask: Optional[str] = typer.Option(None, "--dask", help="'local' for a Dask LocalCluster, or a scheduler address."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/campaign-<id>-<seed>)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out, keeping its valid shards."),
+    as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
+) -> None:
+    """Risk ratio of the LOS-only law over many paired encounters, in resumable Parquet shards."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .campaign import plan_campaign, report_markdown, run_campaign, write_report
+    from .encounters import load_campaign_spec
+
+    plan = plan_campaign(load_campaign_spec(spec), n, seed)
+    folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
+    start = time.perf_counter()
+    progress_bar = None
+    if console.is_terminal and not as_json:
+        progress_bar = Progress(
+            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]:.0f} enc/s"), TimeRemainingColumn(), console=console,
+        )  # fmt: skip
+        task = progress_bar.add_task(plan.spec.id, total=plan.n, rate=0.0)
+        progress_bar.start()
+
+    def report(done: int, total: int) -> None:
+        if progress_bar is not None:
+            elapsed = max(time.perf_counter() - start, 1e-9)
+            progress_bar.update(task, completed=done, rate=done / elapsed)
+
+    try:
+        result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, progress=report)
+    finally:
+        if progress_bar is not None:
+            progress_bar.stop()
+    files = write_report(result)
+    wall = time.perf_counter() - start
+    if as_json:
+        _print_json(result.summary)
+        return
+    typer.echo(report_markdown(result.summary))
+    console.print(
+        f"{result.computed_shards} shards computed, {result.reused_shards} reused, {result.recomputed_shards} recomputed"
+        f" (invalid); {wall:.1f} s. Wrote {', '.join(str(f) for f in files)}"
+    )
+
+
 def main() -> None:
     """Console entry point: run the app, turning losca errors into one line and exit code 2."""
     try:

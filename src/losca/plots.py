@@ -171,3 +171,38 @@ def scenario2_distances(result: SimulationResult, unavoided: SimulationResult, p
     ax.set_title(f"Scenario 2: distances (min UAV-attacker {result.min_distance:.1f} m)")
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def campaign_risk_by_speed(summary: dict, path: Path) -> Path:
+    """Risk ratio (with its bootstrap interval) in each obstacle-speed bin."""
+    rows = summary["by_obstacle_speed"]
+    mid = np.array([(r["low"] + r["high"]) / 2 for r in rows])
+    rr = np.array([r["risk_ratio"] if r["risk_ratio"] is not None else np.nan for r in rows], dtype=float)
+    lo = np.array([r["risk_ratio_ci"][0] if r["risk_ratio_ci"][0] is not None else np.nan for r in rows], dtype=float)
+    hi = np.array([r["risk_ratio_ci"][1] if r["risk_ratio_ci"][1] is not None else np.nan for r in rows], dtype=float)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.errorbar(mid, rr, yerr=[np.abs(rr - lo), np.abs(hi - rr)], fmt="o-", color=UAV_COLOUR, capsize=3)
+    ax.set_xlabel("obstacle speed [m/s]")
+    ax.set_ylabel("risk ratio")
+    ax.set_title(f"{summary['spec']}: risk ratio by obstacle speed (95% bootstrap CI)")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
+    """Weighted CDF of the minimum distance, with and without avoidance, against the NMAC distance."""
+    hist = summary["min_distance_histogram"]
+    upper = np.append(np.array(hist["edges"][1:]), hist["edges"][-1] * 10)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for arm, style in (("with", "-"), ("without", "--")):
+        counts = np.array(hist[arm])
+        ax.step(upper, np.cumsum(counts) / counts.sum(), style, where="post", color=UAV_COLOUR, label=f"{arm} avoidance")
+    ax.axvline(summary["nmac_distance"], color=OBSTACLE_COLOUR, lw=1, label="NMAC distance")
+    ax.set_xscale("log")
+    ax.set_xlim(0.1, 1e4)
+    ax.set_xlabel("minimum distance [m]")
+    ax.set_ylabel("fraction of encounters")
+    ax.set_title(f"{summary['spec']}: minimum-distance CDF")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -14,11 +14,11 @@ from .core.laws import law_params
 from .errors import ScenarioError
 from .geometry import min_miss_heading
 from .jsonio import write_json
-from .scenarios.schema import Scenario
+from .scenarios.schema import Scenario, UavSpec
 
 __all__ = ["Problem", "SimulationResult", "build_problem", "simulate"]
 
-_LAW_SIDES = {"paper": 1.0, "paper-mirrored": -1.0}
+LAW_SIDES = {"paper": 1.0, "paper-mirrored": -1.0}
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,10 +40,12 @@ class Problem:
         return float(self.p[L.P_DT])
 
 
-def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
+def base_parameters(uav: UavSpec, control_rate: float, law: str | None, k: float) -> np.ndarray:
+    """Parameter vector with the UAV, its task, the avoidance law (``law=None``: none) and the nominal
+    path filled in; switch off, no early stop."""
     p = np.zeros(L.NP)
-    uav, task, avo = scenario.uav, scenario.uav.task, scenario.avoidance
-    p[L.P_DT] = 1.0 / scenario.simulation.control_rate
+    task = uav.task
+    p[L.P_DT] = 1.0 / control_rate
     p[L.P_VR] = uav.speed
     p[L.P_VR_MIN] = uav.speed_min
     p[L.P_VR_MAX] = uav.speed_max
@@ -56,13 +58,27 @@ def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
         p[L.P_ETA_OMEGA] = task.eta_omega
         p[L.P_M_GAIN] = task.m
         p[L.P_BTR] = task.turn_rate_max
+        nominal_path(p, task.x, task.y, task.heading, task.speed, task.turn_rate)
     else:
         p[L.P_TASK] = L.TASK_STRAIGHT
         p[L.P_OMEGA_TR] = task.turn_rate
-    if avoidance:
+        nominal_path(p, uav.x, uav.y, uav.heading, uav.speed, task.turn_rate)
+    if law is None:
+        p[L.P_LAW] = L.LAW_NONE
+    else:
         p[L.P_LAW] = L.LAW_PAPER
-        p[L.P_K] = avo.k
-        p[L.P_SIDE] = _LAW_SIDES[avo.law]
+        p[L.P_K] = k
+        p[L.P_SIDE] = LAW_SIDES[law]
+    p[L.P_SWITCH] = L.SWITCH_NEVER
+    p[L.P_STOP_RANGE] = math.inf
+    p[L.P_STOP_DISTANCE] = 0.0
+    return p
+
+
+def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
+    avo = scenario.avoidance
+    p = base_parameters(scenario.uav, scenario.simulation.control_rate, avo.law if avoidance else None, avo.k)
+    if avoidance:
         switch = avo.switch
         if switch.kind == "time":
             p[L.P_SWITCH] = L.SWITCH_TIME
@@ -73,15 +89,6 @@ def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
             p[L.P_R_ACQ] = switch.acquire_range
             p[L.P_R_REL] = switch.acquire_range if switch.release_range is None else switch.release_range
             p[L.P_LATCHED] = 1.0 if switch.latched else 0.0
-    else:
-        p[L.P_LAW] = L.LAW_NONE
-        p[L.P_SWITCH] = L.SWITCH_NEVER
-    p[L.P_STOP_RANGE] = math.inf
-    p[L.P_STOP_DISTANCE] = 0.0
-    if task.kind == "virtual-target":
-        nominal_path(p, task.x, task.y, task.heading, task.speed, task.turn_rate)
-    else:
-        nominal_path(p, uav.x, uav.y, uav.heading, uav.speed, task.turn_rate)
     return p
 
 

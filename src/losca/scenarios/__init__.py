@@ -12,9 +12,9 @@ from .schema import Scenario, scenario_from_dict
 __all__ = ["Scenario", "builtin_ids", "load_scenario", "scenario_from_dict"]
 
 
-def _builtin_files() -> dict[str, resources.abc.Traversable]:
-    folder = resources.files(__package__) / "builtin"
-    return {f.name.removesuffix(".toml"): f for f in folder.iterdir() if f.name.endswith(".toml")}
+def _builtin_files(folder: str = "builtin") -> dict[str, resources.abc.Traversable]:
+    root = resources.files(__package__) / folder
+    return {f.name.removesuffix(".toml"): f for f in root.iterdir() if f.name.endswith(".toml")}
 
 
 def builtin_ids() -> list[str]:
@@ -30,24 +30,29 @@ def load_scenario(name: str | Path) -> Scenario:
     ScenarioError
         Unknown id, unreadable file, bad TOML or a schema violation (one line naming the field).
     """
+    return load_document(name, "builtin", scenario_from_dict, "scenario")
+
+
+def load_document(name, folder: str, parse, noun: str):
+    """Read a built-in TOML document (by id, from ``folder``) or a user file, and parse it."""
     path = Path(name)
-    builtins = _builtin_files()
+    builtins = _builtin_files(folder)
     if path.is_file():
         text, source = _read(path), str(path)
     elif str(name) in builtins:
         text, source = builtins[str(name)].read_text(encoding="utf-8"), str(name)
     else:
         raise ScenarioError(
-            f"unknown scenario {str(name)!r}: give a built-in id ({', '.join(sorted(builtins))}) or a path to a .toml file"
+            f"unknown {noun} {str(name)!r}: give a built-in id ({', '.join(sorted(builtins))}) or a path to a .toml file"
         )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: invalid TOML ({exc})") from None
-    scenario = scenario_from_dict(data, source)
-    if str(name) in builtins and scenario.id != str(name):
-        raise ScenarioError(f"{source}: built-in file declares id {scenario.id!r}")
-    return scenario
+    document = parse(data, source)
+    if str(name) in builtins and document.id != str(name):
+        raise ScenarioError(f"{source}: built-in file declares id {document.id!r}")
+    return document
 
 
 def _read(path: Path) -> str:

@@ -243,7 +243,10 @@ class Scenario(_Spec):
         return self
 
 
-_TAGS = {"straight", "virtual-target", "static", "turn-schedule", "attacker", "time", "detection"}
+_TAGS = {
+    "straight", "virtual-target", "static", "turn-schedule", "attacker", "time", "detection",
+    "random-turns", "pursuer", "constant", "uniform", "normal",
+}  # fmt: skip
 _PREFIX = "Value error, "
 
 
@@ -278,10 +281,15 @@ def _describe(errors: list[dict]) -> str:
     return f"{loc} {' or '.join(dict.fromkeys(alternatives))} (got {first['input']!r})"
 
 
-def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
-    """Validate a parsed TOML document; raise :class:`ScenarioError` with one readable line."""
+def validate(model: type[BaseModel], data: dict, source: str):
+    """Validate a parsed TOML document against ``model``; raise :class:`ScenarioError` with one line."""
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(f"{source}: {_describe(exc.errors(include_url=False))}") from None
+
+
+def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
+    """Validate a parsed scenario document; raise :class:`ScenarioError` with one readable line."""
+    return validate(Scenario, data, source)
 

@@ -1,0 +1,418 @@
+"""Campaigns: paired encounters in seeded shards, written atomically, resumable, local or on Dask.
+
+Shard j of a campaign with seed s draws from ``SeedSequence(s, spawn_key=(j,))``; every encounter is
+flown independently by the kernel, so the results are the same bits for any worker count, any backend,
+and after an interruption and ``resume``. The summary is computed from the shard files in order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import __version__
+from .encounters import CampaignSpec, draw_encounters, lower
+from .engine import available_threads, run_batch
+from .errors import LoscaError, ParameterError
+from .jsonio import write_json
+from .metrics import ContributionCounts, risk_estimate
+
+__all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
+
+SHARD_FORMAT = "losca-shard-1"
+BOOTSTRAP_KEY = 0xB007
+ARMS = ("with", "without")
+MIN_DISTANCE_EDGES = np.concatenate([[0.0], np.geomspace(0.01, 1e5, 1401)])
+
+
+@dataclass(frozen=True)
+class CampaignPlan:
+    """What a campaign computes: the spec, the encounter count, the seed and the shards."""
+
+    spec: CampaignSpec
+    n: int
+    seed: int
+
+    @property
+    def shard_size(self) -> int:
+        return self.spec.shard_size
+
+    @property
+    def shards(self) -> list[tuple[int, int, int]]:
+        """(index, first encounter, count) of every shard."""
+        size = self.shard_size
+        return [(j, j * size, min(size, self.n - j * size)) for j in range((self.n + size - 1) // size)]
+
+    def manifest(self) -> dict:
+        return {
+            "format": SHARD_FORMAT,
+            "spec": self.spec.model_dump(mode="json"),
+            "n": self.n,
+            "seed": self.seed,
+            "shard_size": self.shard_size,
+        }
+
+    @property
+    def fingerprint(self) -> str:
+        return hashlib.sha256(json.dumps(self.manifest(), sort_keys=True).encode()).hexdigest()
+
+
+def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"n must be an integer >= 1 (got {n!r})")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"seed must be an integer >= 0 (got {seed!r})")
+    return CampaignPlan(spec, n, seed)
+
+
+def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int, threads: int | None = None) -> dict:
+    """Draw and fly one shard, both arms on the same draws. Columns as numpy arrays."""
+    spec = CampaignSpec.model_validate_json(spec_json)
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
+    draws = draw_encounters(spec, rng, start, count)
+    columns = draws.columns()
+    for arm, avoidance in zip(ARMS, (True, False)):
+        result = run_batch(lower(spec, draws, avoidance), threads)
+        columns[f"min_distance_{arm}"] = result.min_distance
+        columns[f"time_of_min_distance_{arm}"] = result.time_of_min_distance
+        columns[f"max_deviation_{arm}"] = result.max_deviation
+        columns[f"path_length_{arm}"] = result.path_length
+        columns[f"duration_{arm}"] = result.duration
+        if avoidance:
+            columns["time_in_avoidance"] = result.time_in_avoidance
+            columns["first_detection"] = result.first_detection
+    return columns
+
+
+def _checksum(columns: dict) -> str:
+    digest = hashlib.sha256()
+    for name in sorted(columns):
+        digest.update(name.encode())
+        digest.update(np.ascontiguousarray(columns[name]).tobytes())
+    return digest.hexdigest()
+
+
+def shard_path(out: Path, index: int) -> Path:
+    return out / "shards" / f"shard-{index:06d}.parquet"
+
+
+def write_shard(path: Path, columns: dict, fingerprint: str, index: int) -> None:
+    """Write atomically: a temporary file in the same folder, then a rename."""
+    metadata = {
+        "losca.format": SHARD_FORMAT,
+        "losca.fingerprint": fingerprint,
+        "losca.shard": str(index),
+        "losca.rows": str(len(columns["index"])),
+        "losca.checksum": _checksum(columns),
+    }
+    table = pa.table(columns).replace_schema_metadata(metadata)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
+    pq.write_table(table, tmp)
+    with open(tmp, "rb") as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | None:
+    """The shard's columns, or None if it is missing, truncated, corrupted or from another campaign."""
+    if not path.is_file():
+        return None
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException):
+        return None
+    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    columns = {name: table.column(name).to_numpy() for name in table.column_names}
+    expected = {"losca.fingerprint": fingerprint, "losca.shard": str(index), "losca.rows": str(count)}
+    if any(meta.get(k) != v for k, v in expected.items()) or table.num_rows != count:
+        return None
+    if meta.get("losca.checksum") != _checksum(columns):
+        return None
+    return columns
+
+
+# ---- summary ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Accumulator:
+    plan: CampaignPlan
+    overall: ContributionCounts = field(default_factory=ContributionCounts)
+    by_speed: list = field(default_factory=list)
+    by_range: list = field(default_factory=list)
+    histograms: dict = field(default_factory=dict)
+    weight: float = 0.0
+    sums: dict = field(default_factory=dict)
+    maxima: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        bins = self.plan.spec.bins
+        self.by_speed = [ContributionCounts() for _ in bins.obstacle_speed[:-1]]
+        self.by_range = [ContributionCounts() for _ in bins.detection_range[:-1]]
+        self.histograms = {arm: np.zeros(len(MIN_DISTANCE_EDGES)) for arm in ARMS}
+
+    def add(self, c: dict) -> None:
+        nmac = self.plan.spec.nmac_distance
+        w = c["weight"]
+        nmac_with = c["min_distance_with"] < nmac
+        nmac_without = c["min_distance_without"] < nmac
+        self.overall.add(nmac_with, nmac_without, w)
+        bins = self.plan.spec.bins
+        for counts, edges, values in (
+            (self.by_speed, bins.obstacle_speed, c["obstacle_speed"]),
+            (self.by_range, bins.detection_range, c["detection_range"]),
+        ):
+            which = np.digitize(values, edges) - 1
+            which[values == edges[-1]] = len(edges) - 2
+            for k, group in enumerate(counts):
+                mask = which == k
+                if mask.any():
+                    group.add(nmac_with[mask], nmac_without[mask], w[mask])
+        for arm in ARMS:
+            slot = np.clip(np.searchsorted(MIN_DISTANCE_EDGES, c[f"min_distance_{arm}"], side="right") - 1, 0, None)
+            self.histograms[arm] += np.bincount(slot, weights=w, minlength=len(MIN_DISTANCE_EDGES))
+        self.weight += float(w.sum())
+        for name in ("time_in_avoidance", "max_deviation_with", "path_length_with", "path_length_without"):
+            self.sums[name] = self.sums.get(name, 0.0) + float(w @ c[name])
+        for name in ("max_deviation_with", "time_in_avoidance"):
+            self.maxima[name] = max(self.maxima.get(name, 0.0), float(c[name].max(initial=0.0)))
+
+    def quantiles(self, arm: str, qs=(0.001, 0.01, 0.05, 0.5)) -> dict:
+        cdf = np.cumsum(self.histograms[arm]) / max(self.weight, 1e-300)
+        upper = np.append(MIN_DISTANCE_EDGES[1:], np.inf)
+        return {f"q{q:g}": float(upper[min(int(np.searchsorted(cdf, q)), len(upper) - 1)]) for q in qs}
+
+
+def _bootstrap_rng(seed: int, *key: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(BOOTSTRAP_KEY, *key)))
+
+
+def _bin_rows(groups, edges, seed: int, key: int) -> list[dict]:
+    rows = []
+    for k, (group, lo, hi) in enumerate(zip(groups, edges, edges[1:])):
+        r = risk_estimate(group, _bootstrap_rng(seed, key, k))
+        rows.append({"low": lo, "high": hi, **r.to_dict()})
+    return rows
+
+
+def summarise(plan: CampaignPlan, shard_columns) -> dict:
+    """The campaign summary from an iterable of shard column dicts (in shard order)."""
+    acc = _Accumulator(plan)
+    for columns in shard_columns:
+        acc.add(columns)
+    risk = risk_estimate(acc.overall, _bootstrap_rng(plan.seed))
+    spec = plan.spec
+    mean = {k: v / acc.weight for k, v in acc.sums.items()}
+    return {
+        "spec": spec.id,
+        "seed": plan.seed,
+        "shard_size": plan.shard_size,
+        "fingerprint": plan.fingerprint,
+        "nmac_distance": spec.nmac_distance,
+        **risk.to_dict(),
+        "min_distance_quantiles_with": acc.quantiles("with"),
+        "min_distance_quantiles_without": acc.quantiles("without"),
+        "time_in_avoidance_mean": mean["time_in_avoidance"],
+        "time_in_avoidance_max": acc.maxima["time_in_avoidance"],
+        "max_deviation_mean": mean["max_deviation_with"],
+        "max_deviation_max": acc.maxima["max_deviation_with"],
+        "extra_path_length_mean": mean["path_length_with"] - mean["path_length_without"],
+        "by_obstacle_speed": _bin_rows(acc.by_speed, spec.bins.obstacle_speed, plan.seed, 1),
+        "by_detection_range": _bin_rows(acc.by_range, spec.bins.detection_range, plan.seed, 2),
+        "min_distance_histogram": {
+            "edges": MIN_DISTANCE_EDGES.tolist(),
+            **{arm: acc.histograms[arm].tolist() for arm in ARMS},
+        },
+    }
+
+
+# ---- running ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    plan: CampaignPlan
+    out: Path
+    summary: dict
+    computed_shards: int
+    reused_shards: int
+    recomputed_shards: int
+
+
+def _prepare_folder(plan: CampaignPlan, out: Path, resume: bool) -> None:
+    manifest_path = out / "campaign.json"
+    if manifest_path.exists():
+        try:
+            found = json.loads(manifest_path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise LoscaError(f"{manifest_path} is unreadable ({exc}); remove the folder or choose another --out") from None
+        if not resume:
+            raise LoscaError(f"{out} already holds a campaign; pass --resume to continue it, or choose another --out")
+        if found.get("fingerprint") != plan.fingerprint:
+            theirs = f"spec {found.get('manifest', {}).get('spec', {}).get('id')!r}, seed {found.get('manifest', {}).get('seed')}, n {found.get('manifest', {}).get('n')}"
+            raise LoscaError(
+                f"cannot resume in {out}: it was made by another campaign ({theirs}); "
+                f"this one is spec {plan.spec.id!r}, seed {plan.seed}, n {plan.n}. Use the same spec, --seed and --n, or another --out"
+            )
+        return
+    if resume:
+        raise LoscaError(f"nothing to resume in {out}: no campaign.json there; drop --resume to start a campaign")
+    if out.exists() and any(out.iterdir()):
+        raise LoscaError(f"{out} is not empty and holds no campaign; choose an empty or new --out")
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = manifest_path.with_suffix(".json.tmp")
+    write_json(tmp, {"fingerprint": plan.fingerprint, "losca": __version__, "manifest": plan.manifest()})
+    os.replace(tmp, manifest_path)
+
+
+def _dask_client(address: str, workers: int):
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise LoscaError("the Dask backend needs the 'distributed' extra: pip install 'losca[distributed]'") from None
+    if address == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        return Client(cluster), cluster
+    return Client(address), None
+
+
+def run_campaign(
+    plan: CampaignPlan,
+    out: Path,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> CampaignResult:
+    """Run (or resume) ``plan`` into ``out`` and write ``summary.json``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local backend: numba threads (default all cores). Dask ``local``: worker processes.
+    dask : str, optional
+        ``"local"`` for a :class:`dask.distributed.LocalCluster`, or a scheduler address.
+    progress : callable, optional
+        Called as ``progress(encounters_done, encounters_total)``.
+    """
+    limit = available_threads() if dask is None else 1024
+    workers = (available_threads() if dask is None else 2) if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= limit:
+        raise ParameterError(f"workers must be an integer between 1 and {limit} (got {workers!r})")
+    _prepare_folder(plan, out, resume)
+    fingerprint = plan.fingerprint
+    todo, reused, recomputed = [], 0, 0
+    for index, start, count in plan.shards:
+        path = shard_path(out, index)
+        if path.exists() and read_shard(path, fingerprint, index, count) is not None:
+            reused += 1
+            continue
+        if path.exists():
+            recomputed += 1
+        todo.append((index, start, count))
+    done = plan.n - sum(c for _, _, c in todo)
+    if progress:
+        progress(done, plan.n)
+    spec_json = plan.spec.model_dump_json()
+
+    def finished(index: int, columns: dict) -> None:
+        nonlocal done
+        write_shard(shard_path(out, index), columns, fingerprint, index)
+        done += len(columns["index"])
+        if progress:
+            progress(done, plan.n)
+
+    if dask is None:
+        for index, start, count in todo:
+            finished(index, compute_shard(spec_json, plan.seed, index, start, count, workers))
+    else:
+        from dask.distributed import as_completed
+
+        client, cluster = _dask_client(dask, workers)
+        try:
+            futures = {
+                client.submit(compute_shard, spec_json, plan.seed, i, s, c, 1, key=f"losca-{fingerprint[:12]}-{i}"): i
+                for i, s, c in todo
+            }
+            for future in as_completed(futures):
+                finished(futures[future], future.result())
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+    def in_order():
+        for index, _, count in plan.shards:
+            columns = read_shard(shard_path(out, index), fingerprint, index, count)
+            if columns is None:
+                raise LoscaError(f"shard {index} in {out} became unreadable while summarising; rerun with --resume")
+            yield columns
+
+    summary = summarise(plan, in_order())
+    write_json(out / "summary.json", summary)
+    return CampaignResult(plan, out, summary, len(todo), reused, recomputed)
+
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "n/a"
+    return f"{value:.{digits}g}"
+
+
+def report_markdown(summary: dict) -> str:
+    """The campaign's tables: overall, by obstacle speed, by detection range."""
+    s = summary
+    lines = [
+        f"# Campaign {s['spec']} (seed {s['seed']}, {s['encounters']} paired encounters)",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| P(NMAC \\| avoidance) | {_fmt(s['p_nmac_with'])} [{_fmt(s['p_nmac_with_ci'][0])}, {_fmt(s['p_nmac_with_ci'][1])}] |",
+        f"| P(NMAC \\| none) | {_fmt(s['p_nmac_without'])} [{_fmt(s['p_nmac_without_ci'][0])}, {_fmt(s['p_nmac_without_ci'][1])}] |",
+        f"| risk ratio | {_fmt(s['risk_ratio'])} [{_fmt(s['risk_ratio_ci'][0])}, {_fmt(s['risk_ratio_ci'][1])}] |",
+        f"| induced NMACs | {_fmt(s['induced_nmac'])} [{_fmt(s['induced_nmac_ci'][0])}, {_fmt(s['induced_nmac_ci'][1])}] |",
+        f"| mean time in avoidance [s] | {_fmt(s['time_in_avoidance_mean'])} |",
+        f"| mean / max cross-track deviation [m] | {_fmt(s['max_deviation_mean'])} / {_fmt(s['max_deviation_max'])} |",
+        f"| mean extra path length [m] | {_fmt(s['extra_path_length_mean'])} |",
+        "",
+    ]
+    for key, title, unit in (("by_obstacle_speed", "obstacle speed", "m/s"), ("by_detection_range", "detection range", "m")):
+        lines += [
+            f"## By {title}",
+            "",
+            f"| {title} [{unit}] | encounters | NMAC without | NMAC with | risk ratio | 95% CI |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in s[key]:
+            lines.append(
+                f"| [{r['low']:g}, {r['high']:g}) | {r['encounters']} | {_fmt(r['nmac_without'])} | {_fmt(r['nmac_with'])} "
+                f"| {_fmt(r['risk_ratio'])} | [{_fmt(r['risk_ratio_ci'][0])}, {_fmt(r['risk_ratio_ci'][1])}] |"
+            )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_report(result: CampaignResult) -> list[Path]:
+    """Write tables.md and the figures (risk ratio by speed, minimum-distance CDF) next to summary.json."""
+    from . import plots
+
+    out = result.out
+    tables = out / "tables.md"
+    tables.write_text(report_markdown(result.summary) + "\n", encoding="utf-8")
+    return [
+        out / "summary.json",
+        tables,
+        plots.campaign_risk_by_speed(result.summary, out / "risk_ratio_by_speed.png"),
+        plots.campaign_min_distance_cdf(result.summary, out / "min_distance_cdf.png"),
+    ]

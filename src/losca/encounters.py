@@ -1,0 +1,358 @@
+"""The encounter model: campaign specs, seeded draws of CPA parameters, and their lowering to kernels.
+
+An encounter is drawn by the closest-point-of-approach parameters of its *unavoided* straight-line
+geometry: time to CPA, horizontal miss distance (signed: + puts the obstacle on the left of the relative
+velocity), obstacle speed, obstacle heading relative to the UAV's heading at CPA, and the detection
+range. The obstacle's initial state is that geometry extrapolated back to t = 0; a manoeuvring obstacle
+then follows its drawn turn schedule, a pursuer its pursuit laws, so their realised unavoided miss differs
+from the drawn one (both are recorded).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import numpy as np
+from pydantic import Field, model_validator
+from scipy.stats import truncnorm
+
+from .core import layout as L
+from .core.engine import simulate_kernel
+from .core.kinematics import propagate_arc
+from .scenarios import load_document
+from .scenarios.schema import NonNegative, Positive, SimulationSpec, UavSpec, _Spec, validate
+from .sim import base_parameters
+
+__all__ = ["CampaignSpec", "EncounterBatch", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
+
+
+class Constant(_Spec):
+    kind: Literal["constant"]
+    value: float
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return np.full(n, self.value)
+
+    def bounds(self) -> tuple[float, float]:
+        return self.value, self.value
+
+
+class Uniform(_Spec):
+    kind: Literal["uniform"]
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _order(self) -> Uniform:
+        if self.low > self.high:
+            raise ValueError(f"uniform distribution needs low <= high (got {self.low:g} > {self.high:g})")
+        return self
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.uniform(self.low, self.high, n)
+
+    def bounds(self) -> tuple[float, float]:
+        return self.low, self.high
+
+
+class Normal(_Spec):
+    """Normal distribution truncated to [low, high]."""
+
+    kind: Literal["normal"]
+    mean: float
+    std: Positive
+    low: float = -math.inf
+    high: float = math.inf
+    model_config = _Spec.model_config | {"allow_inf_nan": True}
+
+    @model_validator(mode="after")
+    def _order(self) -> Normal:
+        if any(math.isnan(v) for v in (self.mean, self.std, self.low, self.high)) or not math.isfinite(self.mean):
+            raise ValueError("normal distribution parameters must be numbers (mean finite)")
+        if self.low >= self.high:
+            raise ValueError(f"normal distribution needs low < high (got {self.low:g} >= {self.high:g})")
+        return self
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        return truncnorm.rvs(a, b, loc=self.mean, scale=self.std, size=n, random_state=rng)
+
+    def bounds(self) -> tuple[float, float]:
+        return self.low, self.high
+
+
+Distribution = Annotated[Union[Constant, Uniform, Normal], Field(discriminator="kind")]
+
+
+class EncounterSpec(_Spec):
+    """Distributions of the unavoided encounter's CPA parameters and of the detection range."""
+
+    time_to_cpa: Distribution
+    miss_distance: Distribution
+    relative_heading: Distribution
+    obstacle_speed: Distribution
+    detection_range: Distribution
+
+    @model_validator(mode="after")
+    def _domains(self) -> EncounterSpec:
+        for name, lowest in (("time_to_cpa", 0.0), ("obstacle_speed", 0.0), ("detection_range", 1e-9)):
+            low = getattr(self, name).bounds()[0]
+            if low < lowest:
+                raise ValueError(f"encounter.{name} must be drawn from values >= {lowest:g} (lower bound {low:g})")
+        return self
+
+
+class StraightBehaviour(_Spec):
+    kind: Literal["straight"]
+
+
+class RandomTurnsBehaviour(_Spec):
+    """Piecewise-constant turns: ``segments`` turns, each held for a drawn duration, from a drawn start time."""
+
+    kind: Literal["random-turns"]
+    segments: int = Field(ge=1, le=64)
+    start: Distribution
+    duration: Distribution
+    turn_rate_max: Positive = 0.2
+
+    @model_validator(mode="after")
+    def _domains(self) -> RandomTurnsBehaviour:
+        if self.start.bounds()[0] < 0 or self.duration.bounds()[0] <= 0:
+            raise ValueError("obstacle.start must be drawn from values >= 0 and obstacle.duration from values > 0")
+        return self
+
+
+class PursuerBehaviour(_Spec):
+    """The attacker laws of Section 4.2; the drawn obstacle speed is its speed ceiling."""
+
+    kind: Literal["pursuer"]
+    speed_min: NonNegative = 0.0
+    turn_rate_max: Positive = 0.2
+    eta_v: Positive = 10.0
+    eta_omega: Positive = 10.0
+
+
+Behaviour = Annotated[Union[StraightBehaviour, RandomTurnsBehaviour, PursuerBehaviour], Field(discriminator="kind")]
+
+
+class CampaignSimulation(SimulationSpec):
+    early_stop: bool = True
+    collision_distance: NonNegative = 0.0
+
+
+class CampaignAvoidance(_Spec):
+    """LOS-only law; detection switch at the drawn range, released beyond ``release_factor`` times it."""
+
+    law: Literal["paper", "paper-mirrored"] = "paper"
+    k: Positive = 1.1
+    latched: bool = True
+    release_factor: float = Field(default=1.0, ge=1.0, allow_inf_nan=False)
+
+
+class Bins(_Spec):
+    obstacle_speed: list[float] = Field(default=[0.0, 8.0, 16.0, 24.0, 32.0], min_length=2)
+    detection_range: list[float] = Field(default=[500.0, 1000.0, 1500.0, 2000.0], min_length=2)
+
+    @model_validator(mode="after")
+    def _increasing(self) -> Bins:
+        for name in ("obstacle_speed", "detection_range"):
+            edges = getattr(self, name)
+            if any(b <= a for a, b in zip(edges, edges[1:])):
+                raise ValueError(f"bins.{name} must increase strictly (got {edges})")
+        return self
+
+
+class CampaignSpec(_Spec):
+    """A campaign: the UAV and its law, the encounter distributions, the obstacle behaviour."""
+
+    id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
+    title: str = ""
+    description: str = ""
+    nmac_distance: Positive = 50.0
+    shard_size: int = Field(default=10_000, ge=1, le=1_000_000)
+    simulation: CampaignSimulation
+    uav: UavSpec
+    avoidance: CampaignAvoidance
+    encounter: EncounterSpec
+    obstacle: Behaviour
+    bins: Bins = Bins()
+
+    @model_validator(mode="after")
+    def _horizon(self) -> CampaignSpec:
+        high = self.encounter.time_to_cpa.bounds()[1]
+        if high > self.simulation.horizon:
+            raise ValueError(
+                f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {self.simulation.horizon:g})"
+            )
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        return round(self.simulation.horizon * self.simulation.control_rate)
+
+
+def campaign_from_dict(data: dict, source: str = "<dict>") -> CampaignSpec:
+    return validate(CampaignSpec, data, source)
+
+
+def builtin_campaign_ids() -> list[str]:
+    from .scenarios import _builtin_files
+
+    return sorted(_builtin_files("campaigns"))
+
+
+def load_campaign_spec(name: str | Path) -> CampaignSpec:
+    """Load a built-in campaign spec by id, or any campaign TOML file by path."""
+    return load_document(name, "campaigns", campaign_from_dict, "campaign spec")
+
+
+@dataclass(frozen=True, eq=False)
+class EncounterDraws:
+    """One shard's draws (SI units); ``index`` is the global encounter number."""
+
+    index: np.ndarray
+    time_to_cpa: np.ndarray
+    miss_distance: np.ndarray
+    relative_heading: np.ndarray
+    obstacle_speed: np.ndarray
+    detection_range: np.ndarray
+    weight: np.ndarray
+    schedule_t: np.ndarray  # (n, M), NaN padded
+    schedule_w: np.ndarray
+
+    COLUMNS = ("index", "time_to_cpa", "miss_distance", "relative_heading", "obstacle_speed", "detection_range", "weight")
+
+    def columns(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name) for name in self.COLUMNS}
+
+
+def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
+    """Draw ``n`` encounters in a fixed order from ``rng`` (same generator state, same bits)."""
+    e = spec.encounter
+    tcpa = e.time_to_cpa.draw(rng, n)
+    miss = e.miss_distance.draw(rng, n)
+    heading = np.vectorize(_wrap, otypes=[float])(e.relative_heading.draw(rng, n)) if n else np.empty(0)
+    speed = e.obstacle_speed.draw(rng, n)
+    radius = e.detection_range.draw(rng, n)
+    behaviour = spec.obstacle
+    if behaviour.kind == "random-turns":
+        m = behaviour.segments
+        start = behaviour.start.draw(rng, n)
+        durations = behaviour.duration.draw(rng, n * m).reshape(n, m)
+        rates = rng.uniform(-behaviour.turn_rate_max, behaviour.turn_rate_max, (n, m))
+        times = start[:, None] + np.concatenate([np.zeros((n, 1)), np.cumsum(durations, axis=1)], axis=1)
+        schedule_t = times
+        schedule_w = np.concatenate([rates, np.zeros((n, 1))], axis=1)
+    else:
+        schedule_t = schedule_w = np.zeros((n, 0))
+    return EncounterDraws(
+        index=np.arange(first_index, first_index + n, dtype=np.int64),
+        time_to_cpa=tcpa,
+        miss_distance=miss,
+        relative_heading=heading,
+        obstacle_speed=speed,
+        detection_range=radius,
+        weight=np.ones(n),
+        schedule_t=schedule_t,
+        schedule_w=schedule_w,
+    )
+
+
+def _wrap(a: float) -> float:
+    from .core.geometry import wrap_angle
+
+    return wrap_angle(a)
+
+
+@dataclass(frozen=True, eq=False)
+class EncounterBatch:
+    """Kernel arrays for N encounters, one arm (with or without avoidance)."""
+
+    x0: np.ndarray  # (N, NX)
+    p: np.ndarray  # (N, NP)
+    schedule_t: np.ndarray  # (N, M)
+    schedule_w: np.ndarray
+    n_steps: int
+
+
+def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
+    """UAV state (x, y, psi) and speed on its unavoided nominal task at ``times``, shape (n, 4).
+
+    Flown once by the kernel; each time is reached from the preceding sample by the exact hold."""
+    p = base_parameters(spec.uav, spec.simulation.control_rate, None, 0.0)
+    p[L.P_OBSTACLE] = L.OBSTACLE_STATIC
+    x0 = np.zeros(L.NX)
+    x0[L.X_XR], x0[L.X_YR], x0[L.X_PSIR] = spec.uav.x, spec.uav.y, spec.uav.heading
+    x0[L.X_XO] = x0[L.X_YO] = 1e12
+    if spec.uav.task.kind == "virtual-target":
+        task = spec.uav.task
+        x0[L.X_XVT], x0[L.X_YVT], x0[L.X_PSIVT] = task.x, task.y, task.heading
+    n_steps = spec.n_steps
+    record = np.empty((n_steps + 1, L.NR))
+    empty = np.empty(0)
+    simulate_kernel(x0, p, empty, empty, n_steps, 0.0, record, np.empty(L.NS))
+    dt = p[L.P_DT]
+    i = np.minimum(np.floor(times / dt).astype(np.int64), n_steps)
+    rest = times - i * dt
+    col = {name: k for k, name in enumerate(L.RECORD_COLUMNS)}
+    rows = record[i]
+    arcs = np.vectorize(propagate_arc, otypes=[float, float, float])(
+        rows[:, col["x_r"]], rows[:, col["y_r"]], rows[:, col["psi_r"]], rows[:, col["v_r"]], rows[:, col["omega_r"]], rest
+    )
+    return np.column_stack([*arcs, rows[:, col["v_r"]]])
+
+
+def lower(spec: CampaignSpec, draws: EncounterDraws, avoidance: bool) -> EncounterBatch:
+    """Kernel arrays for ``draws`` flown with (``avoidance=True``) or without avoidance."""
+    n = draws.index.shape[0]
+    base = base_parameters(spec.uav, spec.simulation.control_rate, spec.avoidance.law if avoidance else None, spec.avoidance.k)
+    p = np.tile(base, (n, 1))
+    if avoidance:
+        p[:, L.P_SWITCH] = L.SWITCH_DETECTION
+        p[:, L.P_R_ACQ] = draws.detection_range
+        p[:, L.P_R_REL] = draws.detection_range * spec.avoidance.release_factor
+        p[:, L.P_LATCHED] = 1.0 if spec.avoidance.latched else 0.0
+    behaviour = spec.obstacle
+    p[:, L.P_VO] = draws.obstacle_speed
+    if behaviour.kind == "pursuer":
+        p[:, L.P_OBSTACLE] = L.OBSTACLE_ATTACKER
+        p[:, L.P_VO_MAX] = draws.obstacle_speed
+        p[:, L.P_VO_MIN] = np.minimum(behaviour.speed_min, draws.obstacle_speed)
+        p[:, L.P_BO] = behaviour.turn_rate_max
+        p[:, L.P_ETA_VO] = behaviour.eta_v
+        p[:, L.P_ETA_WO] = behaviour.eta_omega
+    elif behaviour.kind == "random-turns":
+        p[:, L.P_OBSTACLE] = L.OBSTACLE_TURN_SCHEDULE
+    else:
+        p[:, L.P_OBSTACLE] = L.OBSTACLE_STRAIGHT
+    sim = spec.simulation
+    if sim.early_stop and behaviour.kind != "pursuer":
+        p[:, L.P_STOP_RANGE] = draws.detection_range * spec.avoidance.release_factor
+        p[:, L.P_STOP_AFTER] = draws.schedule_t[:, -1] if draws.schedule_t.shape[1] else 0.0
+    p[:, L.P_STOP_DISTANCE] = sim.collision_distance
+
+    at_cpa = nominal_states(spec, draws.time_to_cpa)
+    psi_r = at_cpa[:, 2]
+    v_r = at_cpa[:, 3:4] * np.column_stack([np.cos(psi_r), np.sin(psi_r)])
+    psi_o = np.vectorize(_wrap, otypes=[float])(psi_r + draws.relative_heading) if n else np.empty(0)
+    v_o = draws.obstacle_speed[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
+    rel = v_o - v_r
+    norm = np.hypot(rel[:, 0], rel[:, 1])
+    parallel = norm < 1e-9
+    rel[parallel] = v_r[parallel]
+    norm = np.where(parallel, np.hypot(rel[:, 0], rel[:, 1]), norm)
+    left = np.column_stack([-rel[:, 1], rel[:, 0]]) / np.where(norm > 0, norm, 1.0)[:, None]
+    at_cpa_o = at_cpa[:, :2] + draws.miss_distance[:, None] * left
+    start_o = at_cpa_o - v_o * draws.time_to_cpa[:, None]
+
+    x0 = np.zeros((n, L.NX))
+    x0[:, L.X_XR], x0[:, L.X_YR], x0[:, L.X_PSIR] = spec.uav.x, spec.uav.y, spec.uav.heading
+    if spec.uav.task.kind == "virtual-target":
+        task = spec.uav.task
+        x0[:, L.X_XVT], x0[:, L.X_YVT], x0[:, L.X_PSIVT] = task.x, task.y, task.heading
+    x0[:, L.X_XO], x0[:, L.X_YO], x0[:, L.X_PSIO] = start_o[:, 0], start_o[:, 1], psi_o
+    return EncounterBatch(x0, p, draws.schedule_t, draws.schedule_w, spec.n_steps)
+
