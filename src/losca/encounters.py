@@ -331,7 +331,8 @@ def lower(spec: CampaignSpec, draws: EncounterDraws, avoidance: bool) -> Encount
     sim = spec.simulation
     if sim.early_stop and behaviour.kind != "pursuer":
         p[:, L.P_STOP_RANGE] = draws.detection_range * spec.avoidance.release_factor
-        p[:, L.P_STOP_AFTER] = draws.schedule_t[:, -1] if draws.schedule_t.shape[1] else 0.0
+        last_turn = draws.schedule_t[:, -1] if draws.schedule_t.shape[1] else 0.0
+        p[:, L.P_STOP_AFTER] = np.maximum(draws.time_to_cpa, last_turn)
     p[:, L.P_STOP_DISTANCE] = sim.collision_distance
 
     at_cpa = nominal_states(spec, draws.time_to_cpa)

@@ -8,11 +8,11 @@ import numba
 import numpy as np
 
 from .core import layout as L
-from .core.engine import simulate_batch
+from .core.engine import simulate_batch, simulate_kernel
 from .encounters import EncounterBatch
 from .errors import ParameterError
 
-__all__ = ["BatchSummary", "available_threads", "run_batch"]
+__all__ = ["BatchSummary", "available_threads", "run_batch", "run_one"]
 
 
 def available_threads() -> int:
@@ -67,3 +67,13 @@ def run_batch(batch: EncounterBatch, threads: int | None = None) -> BatchSummary
         first_detection=summaries[:, L.S_FIRST_ON].copy(),
         steps=steps.astype(np.int64),
     )
+
+
+def run_one(batch: EncounterBatch, j: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The single-run path for encounter ``j`` of ``batch``: its recorded time series and S_* summary."""
+    record = np.empty((batch.n_steps + 1, L.NR))
+    summary = np.empty(L.NS)
+    simulate_kernel(batch.x0[j], batch.p[j], batch.schedule_t[j], batch.schedule_w[j], batch.n_steps, 0.0, record, summary)
+    steps = int(summary[L.S_STEPS])
+    data = {name: record[: steps + 1, k].copy() for k, name in enumerate(L.RECORD_COLUMNS)}
+    return data, summary

@@ -1,0 +1,203 @@
+"""Encounter model, batch engine, campaign determinism, resume and shard integrity."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+
+import numpy as np
+import pytest
+
+from losca import LoscaError, ScenarioError
+from losca.campaign import plan_campaign, read_shard, run_campaign, shard_path
+from losca.core import layout as L
+from losca.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
+from losca.engine import run_batch, run_one
+from losca.scenarios import _builtin_files
+
+
+def _spec_dict(name="straight-line-v1", **changes):
+    data = tomllib.loads(_builtin_files("campaigns")[name].read_text())
+    for dotted, value in changes.items():
+        node = data
+        *parents, leaf = dotted.split(".")
+        for key in parents:
+            node = node[key]
+        node[leaf] = value
+    return data
+
+
+def _small(name="straight-line-v1", **changes):
+    return campaign_from_dict(_spec_dict(name, shard_size=300, id="small-v1", **changes))
+
+
+def test_builtin_specs_load():
+    assert builtin_campaign_ids() == ["manoeuvring-v1", "pursuer-v1", "straight-line-v1"]
+    for sid in builtin_campaign_ids():
+        assert load_campaign_spec(sid).id == sid
+
+
+def test_straight_line_encounters_collide_at_120s_without_avoidance():
+    spec = load_campaign_spec("straight-line-v1")
+    draws = draw_encounters(spec, np.random.default_rng(3), 0, 40)
+    result = run_batch(lower(spec, draws, avoidance=False))
+    moving = draws.obstacle_speed > 0.5
+    assert np.all(result.min_distance[moving] < 1e-6)
+    np.testing.assert_allclose(result.time_of_min_distance[moving], 120.0, atol=1e-6)
+
+
+def test_drawn_miss_distance_is_realised_without_avoidance():
+    spec = campaign_from_dict(
+        _spec_dict(**{"encounter.miss_distance": {"kind": "uniform", "low": -300.0, "high": 300.0}, "simulation.early_stop": False})
+    )
+    draws = draw_encounters(spec, np.random.default_rng(4), 0, 40)
+    result = run_batch(lower(spec, draws, avoidance=False))
+    fast = draws.obstacle_speed > 2.0
+    np.testing.assert_allclose(result.min_distance[fast], np.abs(draws.miss_distance[fast]), atol=1e-6)
+
+
+def test_single_run_equals_batch_row():
+    for name in builtin_campaign_ids():
+        spec = load_campaign_spec(name)
+        draws = draw_encounters(spec, np.random.default_rng(11), 0, 6)
+        for avoidance in (True, False):
+            batch = lower(spec, draws, avoidance)
+            rows = run_batch(batch)
+            for j in range(6):
+                data, summary = run_one(batch, j)
+                assert abs(summary[L.S_MIN_D] - rows.min_distance[j]) <= 1e-9
+                assert summary[L.S_STEPS] == rows.steps[j]
+                assert data["d"].min() >= rows.min_distance[j] - 1e-9
+
+
+def test_early_stop_keeps_every_nmac_verdict():
+    """Early stop (past the nominal CPA, range opening beyond the release range) may miss a later,
+    wider approach of the latched law, never an NMAC on this sample of 2000 encounters."""
+    spec = load_campaign_spec("straight-line-v1")
+    full_spec = campaign_from_dict(_spec_dict(**{"simulation.early_stop": False}))
+    draws = draw_encounters(spec, np.random.default_rng(8), 0, 2000)
+    for avoidance in (True, False):
+        rows = run_batch(lower(spec, draws, avoidance))
+        full = run_batch(lower(full_spec, draws, avoidance))
+        assert np.all(rows.duration <= full.duration) and rows.duration.mean() < 0.8 * full.duration.mean()
+        assert np.all(rows.min_distance >= full.min_distance)
+        np.testing.assert_array_equal(rows.min_distance < 50.0, full.min_distance < 50.0)
+
+
+def _read_all(out, plan):
+    return [read_shard(shard_path(out, i), plan.fingerprint, i, c) for i, _, c in plan.shards]
+
+
+def _same_shards(a, b):
+    for x, y in zip(a, b):
+        assert x.keys() == y.keys()
+        for k in x:
+            assert x[k].tobytes() == y[k].tobytes(), k
+
+
+def test_one_worker_equals_two(tmp_path):
+    plan = plan_campaign(_small(), 700, 5)
+    r1 = run_campaign(plan, tmp_path / "w1", workers=1)
+    r2 = run_campaign(plan, tmp_path / "w2", workers=2)
+    assert (tmp_path / "w1" / "summary.json").read_bytes() == (tmp_path / "w2" / "summary.json").read_bytes()
+    _same_shards(_read_all(tmp_path / "w1", plan), _read_all(tmp_path / "w2", plan))
+    assert r1.summary["encounters"] == 700 and r1.computed_shards == 3
+
+
+def test_dask_local_cluster_equals_local(tmp_path):
+    pytest.importorskip("dask.distributed")
+    plan = plan_campaign(_small(), 700, 5)
+    run_campaign(plan, tmp_path / "local", workers=1)
+    run_campaign(plan, tmp_path / "dask", workers=2, dask="local")
+    assert (tmp_path / "local" / "summary.json").read_bytes() == (tmp_path / "dask" / "summary.json").read_bytes()
+    _same_shards(_read_all(tmp_path / "local", plan), _read_all(tmp_path / "dask", plan))
+
+
+def test_corrupted_and_truncated_shards_are_recomputed(tmp_path):
+    plan = plan_campaign(_small(), 900, 2)
+    out = tmp_path / "c"
+    run_campaign(plan, out, workers=1)
+    reference = (out / "summary.json").read_bytes()
+    first, second = shard_path(out, 0), shard_path(out, 1)
+    first.write_bytes(first.read_bytes()[:-100])  # truncated
+    data = bytearray(second.read_bytes())
+    data[len(data) // 3] ^= 0xFF  # one flipped byte inside the data pages
+    second.write_bytes(bytes(data))
+    result = run_campaign(plan, out, workers=1, resume=True)
+    assert result.recomputed_shards == 2 and result.reused_shards == 1
+    assert (out / "summary.json").read_bytes() == reference
+
+
+def test_resume_refuses_another_campaign(tmp_path):
+    out = tmp_path / "c"
+    run_campaign(plan_campaign(_small(), 300, 1), out, workers=1)
+    with pytest.raises(LoscaError, match="made by another campaign.*seed 1"):
+        run_campaign(plan_campaign(_small(), 300, 2), out, workers=1, resume=True)
+    with pytest.raises(LoscaError, match="already holds a campaign; pass --resume"):
+        run_campaign(plan_campaign(_small(), 300, 1), out, workers=1)
+    with pytest.raises(LoscaError, match="nothing to resume"):
+        run_campaign(plan_campaign(_small(), 300, 1), tmp_path / "empty", workers=1, resume=True)
+
+
+def test_kill_and_resume_equals_uninterrupted(tmp_path):
+    spec_path = tmp_path / "small.toml"
+    text = _builtin_files("campaigns")["straight-line-v1"].read_text()
+    spec_path.write_text(text.replace('id = "straight-line-v1"', 'id = "small-v1"').replace("shard_size = 10000", "shard_size = 400"))
+    args = [sys.executable, "-m", "losca", "campaign", str(spec_path), "--n", "4000", "--seed", "9", "--workers", "1"]
+    subprocess.run([*args, "--out", str(tmp_path / "whole")], check=True, capture_output=True)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([*args, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((killed / "shards").glob("*.parquet"))) < 2:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    written = len(list((killed / "shards").glob("*.parquet")))
+    assert 2 <= written < 10, "the run must be killed part-way"
+    assert not (killed / "summary.json").exists()
+    subprocess.run([*args, "--out", str(killed), "--resume"], check=True, capture_output=True)
+    assert (killed / "summary.json").read_bytes() == (tmp_path / "whole" / "summary.json").read_bytes()
+
+
+def test_smoke_campaign_cli(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "1000", "--seed", "3", "--out", "c", "--json"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads(proc.stdout)
+    for key in ("encounters", "nmac_with", "nmac_without", "risk_ratio", "risk_ratio_ci", "induced_nmac"):
+        assert key in s
+    assert s["encounters"] == 1000
+    assert s["nmac_without"] >= 950  # exact collision courses; only near-static obstacles can be missed
+    assert 0.0 < s["risk_ratio"] < 0.2
+    assert s["risk_ratio_ci"][0] <= s["risk_ratio"] <= s["risk_ratio_ci"][1]
+    assert sum(r["encounters"] for r in s["by_obstacle_speed"]) == 1000
+    for name in ("tables.md", "risk_ratio_by_speed.png", "min_distance_cdf.png", "campaign.json"):
+        assert (tmp_path / "c" / name).exists()
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"encounter.obstacle_speed": {"kind": "uniform", "low": 5.0, "high": 1.0}}, "low <= high"),
+        ({"encounter.time_to_cpa": {"kind": "constant", "value": 400.0}}, "time_to_cpa must stay within simulation.horizon"),
+        ({"encounter.detection_range": {"kind": "uniform", "low": -5.0, "high": 1.0}}, "detection_range must be drawn from values"),
+        ({"avoidance.k": 0.0}, "avoidance.k must be greater than 0"),
+        ({"avoidance.colour": "red"}, "avoidance.colour: unknown key"),
+        ({"simulation.control_rate": float("nan")}, "simulation.control_rate must be a finite number"),
+        ({"shard_size": 0}, "shard_size must be greater than or equal to 1"),
+    ],
+)
+def test_spec_validation(changes, match):
+    with pytest.raises(ScenarioError, match=match):
+        campaign_from_dict(_spec_dict(**changes), "spec.toml")
+
+
+def test_cli_campaign_bad_input(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "0"], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and "n must be an integer >= 1 (got 0)" in proc.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,79 @@
+"""Risk ratio, NMAC probabilities and their bootstrap intervals against hand-computed cases."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from losca.metrics import ContributionCounts, risk_estimate
+
+
+def _counts(with_, without, weights=None):
+    c = ContributionCounts()
+    w = np.ones(len(with_)) if weights is None else np.asarray(weights, float)
+    c.add(np.asarray(with_, bool), np.asarray(without, bool), w)
+    return c
+
+
+def test_point_estimates_by_hand():
+    # 10 encounters: 4 NMAC without avoidance, 1 of them also with; 1 induced NMAC.
+    with_ = [1, 0, 0, 0, 1, 0, 0, 0, 0, 0]
+    without = [1, 1, 1, 1, 0, 0, 0, 0, 0, 0]
+    r = risk_estimate(_counts(with_, without), np.random.default_rng(0), 200)
+    assert r.encounters == 10
+    assert r.nmac_with == 2 and r.nmac_without == 4 and r.induced_nmac == 1
+    assert r.p_nmac_with == 0.2 and r.p_nmac_without == 0.4
+    assert r.risk_ratio == 0.5
+
+
+def test_weighted_estimates_by_hand():
+    r = risk_estimate(_counts([1, 0, 1], [1, 1, 0], [2.0, 0.5, 3.0]), np.random.default_rng(0), 100)
+    assert r.nmac_with == 5.0 and r.nmac_without == 2.5 and r.induced_nmac == 3.0
+    assert r.risk_ratio == 2.0
+    assert r.p_nmac_with == pytest.approx(5.0 / 3)
+
+
+def test_bootstrap_interval_matches_the_enumerated_bootstrap():
+    """All 4^4 resamples of 4 encounters, weighted equally, give the exact bootstrap distribution."""
+    with_ = np.array([1, 0, 0, 0])
+    without = np.array([1, 1, 1, 0])
+    ratios = []
+    for pick in itertools.product(range(4), repeat=4):
+        b = without[list(pick)].sum()
+        if b > 0:
+            ratios.append(with_[list(pick)].sum() / b)
+    ratios = np.sort(ratios)
+    # Inverted-CDF percentiles of the exact (discrete) distribution.
+    lo = ratios[int(math.ceil(0.025 * len(ratios))) - 1]
+    hi = ratios[int(math.ceil(0.975 * len(ratios))) - 1]
+    r = risk_estimate(_counts(with_, without), np.random.default_rng(1), 200_000)
+    assert r.risk_ratio == pytest.approx(1 / 3)
+    assert r.risk_ratio_ci == (pytest.approx(lo), pytest.approx(hi))
+    assert (lo, hi) == (0.0, 1.0)
+
+
+def test_bootstrap_matches_resampling_encounters():
+    rng = np.random.default_rng(5)
+    with_ = rng.random(300) < 0.05
+    without = rng.random(300) < 0.4
+    grouped = risk_estimate(_counts(with_, without), np.random.default_rng(2), 20_000)
+    ratios = []
+    for _ in range(20_000):
+        i = rng.integers(0, 300, 300)
+        if without[i].sum():
+            ratios.append(with_[i].sum() / without[i].sum())
+    naive = np.quantile(ratios, [0.025, 0.975], method="inverted_cdf")
+    assert grouped.risk_ratio_ci[0] == pytest.approx(naive[0], abs=0.02)
+    assert grouped.risk_ratio_ci[1] == pytest.approx(naive[1], abs=0.02)
+
+
+def test_no_nmac_without_avoidance_leaves_ratio_undefined():
+    r = risk_estimate(_counts([0, 0], [0, 0]), np.random.default_rng(0), 50)
+    assert math.isnan(r.risk_ratio) and all(math.isnan(v) for v in r.risk_ratio_ci)
+    assert r.p_nmac_with_ci == (0.0, 0.0)
+
+
+def test_same_seed_same_interval():
+    c = _counts([1, 0, 1, 0, 0], [1, 1, 1, 0, 1])
+    assert risk_estimate(c, np.random.default_rng(9)) == risk_estimate(c, np.random.default_rng(9))
