@@ -83,7 +83,7 @@ def test_early_stop_keeps_every_nmac_verdict():
         rows = run_batch(lower(spec, draws, avoidance))
         full = run_batch(lower(full_spec, draws, avoidance))
         assert np.all(rows.duration <= full.duration) and rows.duration.mean() < 0.8 * full.duration.mean()
-        assert np.all(rows.min_distance >= full.min_distance)
+        assert np.all(rows.min_distance >= full.min_distance - 1e-9)
         np.testing.assert_array_equal(rows.min_distance < 50.0, full.min_distance < 50.0)
 
 
@@ -201,3 +201,30 @@ def test_cli_campaign_bad_input(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "0"], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "n must be an integer >= 1 (got 0)" in proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["straight-line-v1", "manoeuvring-v1"])
+def test_coasting_equals_stepping(name):
+    """Covering quiet stretches by one exact hold changes nothing but rounding."""
+    spec = load_campaign_spec(name)
+    draws = draw_encounters(spec, np.random.default_rng(21), 0, 300)
+    for avoidance in (True, False):
+        coasting = lower(spec, draws, avoidance)
+        stepping = lower(spec, draws, avoidance)
+        stepping.p[:, L.P_COAST] = 0.0
+        a, b = run_batch(coasting), run_batch(stepping)
+        np.testing.assert_allclose(a.min_distance, b.min_distance, rtol=1e-9, atol=1e-6)
+        np.testing.assert_array_equal(a.steps, b.steps)
+        np.testing.assert_allclose(a.max_deviation, b.max_deviation, rtol=1e-9, atol=1e-6)
+        assert np.all(a.min_distance < 50) == np.all(b.min_distance < 50)
+
+
+def test_coasting_records_every_row(scenario1):
+    from losca.sim import build_problem, run_problem
+
+    coasting = build_problem(scenario1, obstacle_speed=18.0)
+    stepping = build_problem(scenario1, obstacle_speed=18.0)
+    stepping.p[L.P_COAST] = 0.0
+    a, b = run_problem(coasting), run_problem(stepping)
+    for name in L.RECORD_COLUMNS:
+        np.testing.assert_allclose(a.data[name], b.data[name], rtol=1e-9, atol=1e-7, err_msg=name)

@@ -208,6 +208,22 @@ def campaign(
     )
 
 
+@app.command()
+def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON object.")) -> None:
+    """Engine throughput on straight-line-v1: batch (1 core, all cores), single run, solve_ivp; peak memory."""
+    from .bench import run_bench
+
+    figures = run_bench()
+    if as_json:
+        _print_json(figures)
+        return
+    table = Table("figure", "value", title=f"losca bench ({figures['spec']}, {figures['threads']} threads)")
+    for key, value in figures.items():
+        if key not in ("spec", "threads"):
+            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    console.print(table)
+
+
 def main() -> None:
     """Console entry point: run the app, turning losca errors into one line and exit code 2."""
     try:

@@ -72,6 +72,7 @@ def base_parameters(uav: UavSpec, control_rate: float, law: str | None, k: float
     p[L.P_SWITCH] = L.SWITCH_NEVER
     p[L.P_STOP_RANGE] = math.inf
     p[L.P_STOP_DISTANCE] = 0.0
+    p[L.P_COAST] = 1.0
     return p
 
 

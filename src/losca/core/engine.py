@@ -25,6 +25,15 @@ from .laws import (
 )
 from .layout import (
     NR,
+    OBSTACLE_STRAIGHT,
+    P_COAST,
+    S_HOLDS,
+    SW_MODE,
+    SW_R_ACQ,
+    SW_T_OFF,
+    SW_T_ON,
+    SWITCH_DETECTION,
+    SWITCH_TIME,
     OBS_ETA_OMEGA,
     OBS_ETA_V,
     OBS_KIND,
@@ -212,6 +221,73 @@ def hold_step(x, dirs, u, uav, dt):
 
 
 @njit(cache=True)
+def _entry_time(rx, ry, vx, vy, radius):
+    """First s >= 0 with |r + v s| <= radius for linear relative motion (inf if never; 0 if inside)."""
+    if radius <= 0.0:
+        return math.inf
+    rr = rx * rx + ry * ry
+    if rr <= radius * radius:
+        return 0.0
+    vv = vx * vx + vy * vy
+    rv = rx * vx + ry * vy
+    if vv == 0.0 or rv >= 0.0:
+        return math.inf
+    disc = rv * rv - vv * (rr - radius * radius)
+    if disc < 0.0:
+        return math.inf
+    return (-rv - math.sqrt(disc)) / vv
+
+
+@njit(cache=True)
+def _opening_beyond_time(rx, ry, vx, vy, radius):
+    """First s >= 0 at which the range both opens and exceeds ``radius`` (inf if never)."""
+    vv = vx * vx + vy * vy
+    if vv == 0.0:
+        return math.inf
+    rv = rx * vx + ry * vy
+    s_cpa = max(0.0, -rv / vv)
+    rr = rx * rx + ry * ry
+    disc = rv * rv - vv * (rr - radius * radius)
+    if disc <= 0.0:
+        return s_cpa  # never inside the radius
+    return max(s_cpa, (-rv + math.sqrt(disc)) / vv)
+
+
+@njit(cache=True)
+def coast_holds(i, n_steps, dt, x, u, on, sw, stop_range, stop_after, stop_distance, next_change):
+    """How many holds from step ``i`` can be covered by one exact hold because nothing can change.
+
+    Applies while the switch is off and both vehicles fly straight with constant commands (the
+    caller checks the task and the obstacle kind): the relative motion is then linear, so the next
+    sample at which the detector could acquire, the time switch turn on, the early stop fire or the
+    obstacle's schedule change is known in closed form. Stops two samples short of it; the regular
+    steps take over there. Returns 0 when coasting does not apply.
+    """
+    if on != 0.0 or u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0:
+        return 0
+    t = i * dt
+    rx = x[X_XO] - x[X_XR]
+    ry = x[X_YO] - x[X_YR]
+    vx = u[U_VO] * math.cos(x[X_PSIO]) - u[U_VR] * math.cos(x[X_PSIR])
+    vy = u[U_VO] * math.sin(x[X_PSIO]) - u[U_VR] * math.sin(x[X_PSIR])
+    limit = n_steps * dt - t
+    mode = int(sw[SW_MODE])
+    if mode == SWITCH_TIME:
+        if t < sw[SW_T_ON]:
+            limit = min(limit, sw[SW_T_ON] - t)
+        elif t < sw[SW_T_OFF]:
+            return 0
+    elif mode == SWITCH_DETECTION:
+        limit = min(limit, _entry_time(rx, ry, vx, vy, sw[SW_R_ACQ]))
+    limit = min(limit, _entry_time(rx, ry, vx, vy, stop_distance))
+    if stop_range < math.inf:
+        limit = min(limit, max(stop_after - t, _opening_beyond_time(rx, ry, vx, vy, stop_range)))
+    limit = min(limit, next_change - t)
+    holds = int(math.floor(limit / dt)) - 2
+    return max(0, min(holds, n_steps - i))
+
+
+@njit(cache=True)
 def _record_row(out, i, t, x, u, switch_on):
     lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
     out[i, 0] = t
@@ -246,6 +322,11 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     samples. The run stops early once resolved: from t = p[P_STOP_AFTER] on, with the range opening
     beyond p[P_STOP_RANGE], or with the range below p[P_STOP_DISTANCE].
 
+    With p[P_COAST] set, stretches where nothing can change (see :func:`coast_holds`) are covered by
+    one exact hold; the relative motion is then a straight chord, so the minimum distance, the
+    deviation (linear along the chord) and the recorded rows are the same as step by step, up to
+    rounding.
+
     Parameters
     ----------
     x0 : ndarray (NX,)
@@ -266,7 +347,13 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     law = law_params(p)
     obstacle = obstacle_params(p)
     sw = switch_params(p)
-    scheduled = int(obstacle[OBS_KIND]) == OBSTACLE_TURN_SCHEDULE
+    kind = int(obstacle[OBS_KIND])
+    scheduled = kind == OBSTACLE_TURN_SCHEDULE
+    may_coast = (
+        p[P_COAST] != 0.0
+        and int(uav[UAV_TASK]) != TASK_VIRTUAL_TARGET
+        and (kind == OBSTACLE_STATIC or kind == OBSTACLE_STRAIGHT or scheduled)
+    )
     path_x, path_y, path_ux, path_uy, path_radius = p[P_PATH_X], p[P_PATH_Y], p[P_PATH_UX], p[P_PATH_UY], p[P_PATH_RADIUS]
     stop_range, stop_after, stop_distance = p[P_STOP_RANGE], p[P_STOP_AFTER], p[P_STOP_DISTANCE]
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8])
@@ -283,7 +370,9 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     max_dev = 0.0
     path = 0.0
     flown = n_steps
-    for i in range(n_steps + 1):
+    holds = 0
+    i = 0
+    while True:
         t = i * dt
         on = update_switch(t, d, on, sw)
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
@@ -299,8 +388,26 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
             steps_on += 1
             if first_on == math.inf:
                 first_on = t
-        x, dirs = hold_step(x, dirs, u, uav, dt)
-        path += u[U_VR] * dt
+        span = 1
+        if may_coast:
+            next_change = math.inf
+            if scheduled:
+                for k in range(schedule_t.shape[0]):
+                    if schedule_t[k] > t:
+                        next_change = schedule_t[k]
+                        break
+            span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, stop_range, stop_after, stop_distance, next_change))
+        if span > 1:
+            start = x
+            start_dirs = dirs
+            if keep:
+                for k in range(1, span):
+                    mid, _ = hold_step(start, start_dirs, u, uav, k * dt)
+                    _record_row(record, i + k, (i + k) * dt, mid, u, on)
+        else:
+            holds += 1
+        x, dirs = hold_step(x, dirs, u, uav, span * dt)
+        path += u[U_VR] * span * dt
         bx = x[X_XO] - x[X_XR]
         by = x[X_YO] - x[X_YR]
         ex = bx - ax
@@ -314,10 +421,11 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
         seg_d = math.sqrt(cx * cx + cy * cy)
         if seg_d < min_d:
             min_d = seg_d
-            t_min = t + frac * dt
+            t_min = t + frac * span * dt
         d_next = math.sqrt(bx * bx + by * by)
-        if (d_next > stop_range and d_next > d and t >= stop_after) or d_next < stop_distance:
-            flown = i + 1
+        i += span
+        if span == 1 and ((d_next > stop_range and d_next > d and t >= stop_after) or d_next < stop_distance):
+            flown = i
             if keep:
                 t_end = flown * dt
                 on = update_switch(t_end, d_next, on, sw)
@@ -335,6 +443,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     summary[S_MAX_DEVIATION] = max_dev
     summary[S_PATH_LENGTH] = path
     summary[S_FIRST_ON] = first_on
+    summary[S_HOLDS] = holds
     out = np.empty(len(x0))
     for k in range(len(x0)):
         out[k] = x[k]

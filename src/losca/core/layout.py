@@ -71,7 +71,8 @@ P_PATH_Y = 33
 P_PATH_UX = 34  # line direction (unit vector), unused for a circle
 P_PATH_UY = 35
 P_PATH_RADIUS = 36  # circle radius [m]; 0 for a straight line
-NP = 37
+P_COAST = 37  # 1.0: while nothing can change, cover many holds by one exact hold (see engine.coast_holds)
+NP = 38
 
 # ---- parameter groups handed to the hot functions (tuples of floats: numba passes them by value,
 # whereas every array argument costs a reference-count round trip per call) ---------------------
@@ -141,4 +142,5 @@ S_STEPS = 3  # number of control steps flown (fewer than asked after an early st
 S_MAX_DEVIATION = 4  # maximum cross-track deviation from the nominal path, at the samples [m]
 S_PATH_LENGTH = 5  # UAV path length flown [m]
 S_FIRST_ON = 6  # time the avoidance first switched on [s] (inf: never)
-NS = 7
+S_HOLDS = 7  # holds integrated one by one (S_STEPS less the holds covered by coasting)
+NS = 8
