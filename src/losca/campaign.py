@@ -19,7 +19,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import __version__
-from .encounters import CampaignSpec, draw_encounters, lower
+from .encounters import CampaignSpec, draw_encounters, lower, nominal_states
 from .engine import available_threads, run_batch
 from .errors import LoscaError, ParameterError
 from .jsonio import write_json
@@ -89,6 +89,7 @@ def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int,
         if avoidance:
             columns["time_in_avoidance"] = result.time_in_avoidance
             columns["first_detection"] = result.first_detection
+            columns["extra_path_length"] = result.path_length - nominal_states(spec, result.duration)[:, 4]
     return columns
 
 
@@ -181,7 +182,7 @@ class _Accumulator:
             slot = np.clip(np.searchsorted(MIN_DISTANCE_EDGES, c[f"min_distance_{arm}"], side="right") - 1, 0, None)
             self.histograms[arm] += np.bincount(slot, weights=w, minlength=len(MIN_DISTANCE_EDGES))
         self.weight += float(w.sum())
-        for name in ("time_in_avoidance", "max_deviation_with", "path_length_with", "path_length_without"):
+        for name in ("time_in_avoidance", "max_deviation_with", "extra_path_length"):
             self.sums[name] = self.sums.get(name, 0.0) + float(w @ c[name])
         for name in ("max_deviation_with", "time_in_avoidance"):
             self.maxima[name] = max(self.maxima.get(name, 0.0), float(c[name].max(initial=0.0)))
@@ -225,7 +226,7 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
         "time_in_avoidance_max": acc.maxima["time_in_avoidance"],
         "max_deviation_mean": mean["max_deviation_with"],
         "max_deviation_max": acc.maxima["max_deviation_with"],
-        "extra_path_length_mean": mean["path_length_with"] - mean["path_length_without"],
+        "extra_path_length_mean": mean["extra_path_length"],
         "by_obstacle_speed": _bin_rows(acc.by_speed, spec.bins.obstacle_speed, plan.seed, 1),
         "by_detection_range": _bin_rows(acc.by_range, spec.bins.detection_range, plan.seed, 2),
         "min_distance_histogram": {

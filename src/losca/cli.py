@@ -88,48 +88,74 @@ def certify(
     vo_max: float = typer.Option(0.0, "--vo-max", help="Obstacle speed bound V_o,max tested in (11) [m/s]."),
     detection_radius: Optional[float] = typer.Option(None, "--detection-radius", help="Detection radius R [m] for (8)."),
     eta0: Optional[float] = typer.Option(None, "--eta0", help="eta(t0) [rad] for (8)."),
+    mode: str = typer.Option("paper", "--mode", help="paper (the paper's reading) or strict (level-set, worst V_r)."),
+    design: bool = typer.Option(False, "--design", help="Search d_d, c_d, lambda_v, k for the largest guaranteed V_o."),
+    falsify: bool = typer.Option(False, "--falsify", help="Search the level-set boundary for V_dot >= 0 (exact dynamics)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Evaluate Lemma 1: P, W, lambda_v, c_d, every condition and the guaranteed obstacle speed."""
-    from .certificate import CertificateInputs
+    from .certificate import MODES, CertificateInputs
     from .certificate import certify as evaluate
 
-    cert = evaluate(
-        CertificateInputs(
-            k=k, vr=vr, vr_min=vr_min, vr_max=vr_max, dd=dd, dsf=dsf, btr=btr, cd=cd, lambda_v=lambda_v,
-            lambda_v_divisor=lambda_v_divisor, obstacle_speed=vo_max, detection_radius=detection_radius, eta0=eta0,
-        )
-    )
-    if as_json:
-        _print_json(cert.to_dict())
+    if mode not in MODES:
+        raise LoscaError(f"--mode must be 'paper' or 'strict' (got {mode!r})")
+    inputs = CertificateInputs(
+        k=k, vr=vr, vr_min=vr_min, vr_max=vr_max, dd=dd, dsf=dsf, btr=btr, cd=cd, lambda_v=lambda_v,
+        lambda_v_divisor=lambda_v_divisor, obstacle_speed=vo_max, detection_radius=detection_radius, eta0=eta0,
+    )  # fmt: skip
+    if design:
+        _certify_design(inputs, mode, as_json)
         return
-    console.print(f"P = {cert.P}   eig(P) = {[round(e, 6) for e in cert.eig_P]}")
-    console.print(f"W = {[[round(v, 6) for v in row] for row in cert.W]}   eig(W) = {[round(e, 6) for e in cert.eig_W]}")
-    rows = [
-        ("lambda_v", f"{cert.lambda_v:.6g}"),
-        ("lambda_v upper bound lambda_min(W)/(2 lambda_max(P))", f"{cert.lambda_v_max:.6g}"),
-        ("c_d", f"{cert.c_d:.6g}"),
-        ("c_d,max from (16)", f"{cert.c_d_max:.6g}"),
-        ("gain lower bound k_min", f"{cert.k_min:.6g}"),
-        ("largest V_o,max allowed by (11) [m/s]", f"{cert.obstacle_speed_max:.6g}"),
-        ("guaranteed distance d_d/c_d [m]", f"{cert.guaranteed_distance:.6g}"),
-    ]
-    if cert.min_detection_radius is not None:
-        rows.append(("smallest detection radius for eta0 by (8) [m]", f"{cert.min_detection_radius:.6g}"))
-    table = Table("quantity", "value", title="Lemma 1 (paper mode)")
-    for name, value in rows:
-        table.add_row(name, value)
+    if falsify:
+        _certify_falsify(inputs, mode, as_json)
+        return
+    both = {m: evaluate(inputs, m) for m in MODES}
+    cert = both[mode]
+    if as_json:
+        out = cert.to_dict()
+        out["side_by_side"] = {m: _headline(c) for m, c in both.items()}
+        _print_json(out)
+        return
+    table = Table("quantity", "paper", "strict", title="Lemma 1, both readings")
+    for key, label in _HEADLINE:
+        values = [_headline(both[m])[key] for m in MODES]
+        table.add_row(label, *[f"{v:.6g}" if isinstance(v, float) else str(v) for v in values])
     console.print(table)
-    conditions = Table("condition", "statement", "holds", "margin")
+    console.print(f"P = {cert.P}   eig(P) = {[round(e, 6) for e in cert.eig_P]}   ({mode} mode, W at V_r = {cert.worst_vr:g})")
+    console.print(f"W = {[[round(v, 6) for v in row] for row in cert.W]}   eig(W) = {[round(e, 6) for e in cert.eig_W]}")
+    conditions = Table("condition", "statement", "holds", "margin", title=f"conditions ({mode} mode)")
     for c in cert.conditions.values():
         conditions.add_row(c.name, c.statement, "holds" if c.holds else "FAILS", f"{c.margin:.6g}")
     console.print(conditions)
     if not cert.holds:
-        console.print("Lemma 1 does NOT apply: a condition fails.")
+        console.print(f"Lemma 1 ({mode}) does NOT apply: a condition fails.")
     elif "(8)" in cert.conditions:
-        console.print("Lemma 1 applies: d(t) >= d_sf is guaranteed.")
+        console.print(f"Lemma 1 ({mode}) applies: d(t) >= d_sf is guaranteed.")
     else:
-        console.print("Lemma 1 applies if the initial state satisfies (8): give --detection-radius and --eta0 to check it.")
+        console.print(f"Lemma 1 ({mode}) applies if the initial state satisfies (8): give --detection-radius and --eta0 to check it.")
+
+
+_HEADLINE = (
+    ("lambda_v", "lambda_v"),
+    ("c_d", "c_d"),
+    ("c_d_max", "c_d,max from (16)"),
+    ("k_min", "gain lower bound k_min"),
+    ("worst_vr", "V_r at which W is taken [m/s]"),
+    ("obstacle_speed_max", "largest V_o,max from (11) [m/s]"),
+    ("guaranteed_distance", "guaranteed distance [m]"),
+    ("min_detection_radius", "smallest detection radius for eta0 [m]"),
+    ("holds", "every condition holds"),
+)
+
+
+def _headline(cert) -> dict:
+    return {
+        "lambda_v": cert.lambda_v, "c_d": cert.c_d, "c_d_max": cert.c_d_max, "k_min": cert.k_min,
+        "worst_vr": cert.worst_vr, "obstacle_speed_max": cert.obstacle_speed_max,
+        "guaranteed_distance": cert.guaranteed_distance,
+        "min_detection_radius": cert.min_detection_radius if cert.min_detection_radius is not None else "n/a",
+        "holds": cert.holds,
+    }  # fmt: skip
 
 
 @app.command()

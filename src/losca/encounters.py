@@ -278,10 +278,7 @@ class EncounterBatch:
     n_steps: int
 
 
-def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
-    """UAV state (x, y, psi) and speed on its unavoided nominal task at ``times``, shape (n, 4).
-
-    Flown once by the kernel; each time is reached from the preceding sample by the exact hold."""
+def _nominal_record(spec: CampaignSpec) -> tuple[np.ndarray, float]:
     p = base_parameters(spec.uav, spec.simulation.control_rate, None, 0.0)
     p[L.P_OBSTACLE] = L.OBSTACLE_STATIC
     x0 = np.zeros(L.NX)
@@ -290,19 +287,30 @@ def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
     if spec.uav.task.kind == "virtual-target":
         task = spec.uav.task
         x0[L.X_XVT], x0[L.X_YVT], x0[L.X_PSIVT] = task.x, task.y, task.heading
-    n_steps = spec.n_steps
-    record = np.empty((n_steps + 1, L.NR))
+    record = np.empty((spec.n_steps + 1, L.NR))
     empty = np.empty(0)
-    simulate_kernel(x0, p, empty, empty, n_steps, 0.0, record, np.empty(L.NS))
-    dt = p[L.P_DT]
-    i = np.minimum(np.floor(times / dt).astype(np.int64), n_steps)
+    simulate_kernel(x0, p, empty, empty, spec.n_steps, 0.0, record, np.empty(L.NS))
+    return record, float(p[L.P_DT])
+
+
+_COL = {name: k for k, name in enumerate(L.RECORD_COLUMNS)}
+
+
+def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
+    """UAV state (x, y, psi), speed and path length flown on its unavoided nominal task at ``times``,
+    shape (n, 5).
+
+    Flown once by the kernel; each time is reached from the preceding sample by the exact hold."""
+    record, dt = _nominal_record(spec)
+    i = np.minimum(np.floor(times / dt).astype(np.int64), spec.n_steps)
     rest = times - i * dt
-    col = {name: k for k, name in enumerate(L.RECORD_COLUMNS)}
     rows = record[i]
+    speed = rows[:, _COL["v_r"]]
     arcs = np.vectorize(propagate_arc, otypes=[float, float, float])(
-        rows[:, col["x_r"]], rows[:, col["y_r"]], rows[:, col["psi_r"]], rows[:, col["v_r"]], rows[:, col["omega_r"]], rest
+        rows[:, _COL["x_r"]], rows[:, _COL["y_r"]], rows[:, _COL["psi_r"]], speed, rows[:, _COL["omega_r"]], rest
     )
-    return np.column_stack([*arcs, rows[:, col["v_r"]]])
+    flown = np.concatenate([[0.0], np.cumsum(record[:-1, _COL["v_r"]] * dt)])
+    return np.column_stack([*arcs, speed, flown[i] + speed * rest])
 
 
 def lower(spec: CampaignSpec, draws: EncounterDraws, avoidance: bool) -> EncounterBatch:
