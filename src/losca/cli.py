@@ -135,6 +135,56 @@ def certify(
         console.print(f"Lemma 1 ({mode}) applies if the initial state satisfies (8): give --detection-radius and --eta0 to check it.")
 
 
+def _certify_design(inputs, mode: str, as_json: bool) -> None:
+    from .design import design_search
+
+    objective = "radius" if inputs.obstacle_speed > 0 and inputs.detection_radius is None else "speed"
+    result = design_search(inputs, mode, objective)
+    if as_json:
+        _print_json(result.to_dict())
+        return
+    goal = "smallest detection radius for V_o = %g m/s" % inputs.obstacle_speed if objective == "radius" else "largest guaranteed V_o"
+    if result.best is None:
+        console.print(f"No design satisfies every condition ({mode} mode, {goal}); {result.evaluated} designs evaluated.")
+        return
+    table = Table("k [1/s]", "d_d [m]", "c_d", "lambda_v", "objective", title=f"Design search ({mode} mode): {goal}")
+    for d in result.table:
+        table.add_row(f"{d.k:.4g}", f"{d.dd:.4g}", f"{d.cd:.4g}", f"{d.lambda_v:.4g}", f"{d.objective:.5g}")
+    console.print(table)
+    best = result.best
+    failing = [c.name for c in best.certificate.conditions.values() if not c.holds and not (objective == "radius" and c.name == "(8)")]
+    console.print(
+        f"optimum: k = {best.k:.5g}, d_d = {best.dd:.5g} m, c_d = {best.cd:.5g}, lambda_v = {best.lambda_v:.5g}: "
+        f"{'largest V_o' if objective == 'speed' else 'smallest R'} = {best.objective:.5g}"
+        f" ({'every condition holds' if not failing else 'FAILS ' + ', '.join(failing)}; {result.evaluated} designs evaluated)"
+    )
+
+
+def _certify_falsify(inputs, mode: str, as_json: bool) -> None:
+    from .falsify import falsify
+
+    result = falsify(inputs, mode, claimed_obstacle_speed=inputs.obstacle_speed if inputs.obstacle_speed > 0 else None)
+    if as_json:
+        _print_json(result.to_dict())
+        return
+    kind = "ball ||x|| = c_d/d_d" if mode == "paper" else "level set x'Px = lambda_min(P) (c_d/d_d)^2"
+    console.print(
+        f"{mode} mode: boundary of the {kind}; claimed V_o,max = {result.claimed_obstacle_speed:.5g} m/s; "
+        f"largest rate found {result.max_rate:.4g} ({'a counterexample' if result.max_rate >= 0 else 'decreasing everywhere'})"
+    )
+    if result.counterexamples:
+        table = Table("eta [rad]", "d [m]", "psi_o - psi_r [rad]", "V_r [m/s]", "V_o [m/s]", "omega_tr", "rate", title="counterexamples")
+        for c in result.counterexamples[:10]:
+            table.add_row(*(f"{v:.5g}" for v in (c.eta, c.distance, c.relative_heading, c.uav_speed, c.obstacle_speed, c.tracking_rate, c.rate)))
+        console.print(table)
+
+    def speed(value):
+        return "none: not invariant even for a static obstacle" if value is None else f"{value:.4g} m/s"
+
+    console.print(f"numerically largest invariant V_o, V_r in [{inputs.vr_min:g}, {inputs.vr_max:g}]: {speed(result.numerical_obstacle_speed_max)}")
+    console.print(f"numerically largest invariant V_o at the nominal V_r = {inputs.vr:g}: {speed(result.numerical_obstacle_speed_max_nominal_vr)}")
+
+
 _HEADLINE = (
     ("lambda_v", "lambda_v"),
     ("c_d", "c_d"),
@@ -248,6 +298,51 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
         if key not in ("spec", "threads"):
             table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
     console.print(table)
+
+
+@app.command()
+def envelope(
+    eta0: float = typer.Option(0.2, "--eta0", help="eta(t0) [rad] used by the certificates' condition (8)."),
+    headings: int = typer.Option(72, "--headings", help="Relative headings per (R, V_o) cell in the simulation."),
+    radius: float = typer.Option(1155.0, "--radius", help="Detection radius for the speed-limit summary [m]."),
+    out: Path = typer.Option(Path("losca-out/envelope"), help="Output folder."),
+    as_json: bool = typer.Option(False, "--json", help="Print the envelope as JSON."),
+) -> None:
+    """Safety envelope over detection radius x obstacle speed: paper, strict, numerical, empirical."""
+    from .certificate import MODES, CertificateInputs, certify
+    from .envelope import REGIONS, compute_envelope, empirical_speed_limit
+    from .falsify import falsify
+    from .jsonio import write_json
+    from .plots import envelope_figure
+
+    if headings < 4:
+        raise LoscaError(f"--headings must be >= 4 (got {headings})")
+    env = compute_envelope(eta0=eta0, headings=headings)
+    at_radius = CertificateInputs(eta0=eta0, detection_radius=radius)
+    limits = {}
+    for m in MODES:
+        cert = certify(at_radius, m)
+        applies = all(c.holds for n, c in cert.conditions.items() if n != "(11)")
+        limits[m] = cert.obstacle_speed_max if applies else None
+    falsified = falsify(at_radius, "strict")
+    limits["numerical"] = falsified.numerical_obstacle_speed_max if limits["strict"] is not None else None
+    limits["numerical_nominal_vr"] = falsified.numerical_obstacle_speed_max_nominal_vr
+    limits["empirical"] = empirical_speed_limit(radius, headings=headings)
+    data = {**env.to_dict(), "radius": radius, "obstacle_speed_limit_at_radius": limits}
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "envelope.json", data)
+    figure = envelope_figure(env, out / "envelope.png")
+    if as_json:
+        _print_json(data)
+        return
+    table = Table("V_o [m/s]", *[f"{r}: smallest R [m]" for r in REGIONS], title="Safety envelope")
+    smallest = {r: env.smallest_radius(r) for r in REGIONS}
+    for j, v in enumerate(env.speeds):
+        table.add_row(f"{v:g}", *[("-" if smallest[r][j] is None else f"{smallest[r][j]:.0f}") for r in REGIONS])
+    console.print(table)
+    for name, value in limits.items():
+        console.print(f"largest guaranteed/safe V_o at R = {radius:g} m, {name}: " + ("none" if value is None else f"{value:.4g} m/s"))
+    console.print(f"wrote {out / 'envelope.json'}, {figure}")
 
 
 def main() -> None:

@@ -206,3 +206,31 @@ def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def envelope_figure(envelope, path: Path) -> Path:
+    """The four regions over detection radius x obstacle speed, with the empirical worst minimum distance."""
+    from matplotlib.colors import ListedColormap
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), sharex=True, sharey=True)
+    titles = {
+        "paper": "Lemma 1, paper reading",
+        "strict": "Lemma 1, strict (level set, worst V_r)",
+        "numerical": "numerical Lyapunov (strict set, falsified V_o bound)",
+        "empirical": "simulation: worst heading keeps d >= d_sf",
+    }
+    cmap = ListedColormap(["#f2d0d0", "#cfe8cf"])
+    for ax, (name, title) in zip(axes.ravel(), titles.items()):
+        ax.pcolormesh(envelope.radii, envelope.speeds, envelope.regions[name].T.astype(float), cmap=cmap, vmin=0, vmax=1, shading="nearest")
+        ax.set_title(title, fontsize=10)
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=1.0)
+    levels = [envelope.safety_distance, 200.0, 1000.0]
+    cs = axes[1, 1].contour(envelope.radii, envelope.speeds, envelope.worst_min_distance.T, levels=levels, colors="k", linewidths=0.8)
+    axes[1, 1].clabel(cs, fmt="%g m", fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("detection radius R [m]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("obstacle speed V_o [m/s]")
+    fig.suptitle(f"Safety envelope (green: guaranteed / safe), eta(t0) = {envelope.eta0:g} rad for the certificates")
+    return _save(fig, path)

@@ -1,0 +1,147 @@
+"""The safety envelope over detection radius R x obstacle speed V_o: where each guarantee holds, and
+where simulation finds the worst straight-line encounter safe.
+
+Regions on the same grid:
+- paper: every condition of Lemma 1 in paper mode (with (8) at eta(t0) and R, (11) at V_o);
+- strict: the same in strict mode (level set, worst V_r);
+- numerical: the strict level set with (8) at eta(t0) and R, and V_o at most the numerically largest
+  invariant obstacle speed (:mod:`losca.falsify`, V_r over its whole range) instead of (11);
+- empirical: the smallest minimum distance over ``headings`` relative headings of an exact
+  collision-course encounter whose obstacle is first detected at range R (campaign engine,
+  ``straight-line-v1`` otherwise), at least d_sf.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .certificate import CertificateInputs, certify
+from .encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
+from .engine import run_batch
+from .falsify import falsify
+
+__all__ = ["REGIONS", "Envelope", "compute_envelope", "empirical_speed_limit", "empirical_worst_case"]
+
+REGIONS = ("paper", "strict", "numerical", "empirical")
+
+
+@dataclass(frozen=True)
+class Envelope:
+    radii: np.ndarray
+    speeds: np.ndarray
+    regions: dict  # name -> bool array (len(radii), len(speeds))
+    worst_min_distance: np.ndarray
+    safety_distance: float
+    eta0: float
+    numerical_obstacle_speed_max: float | None
+
+    def smallest_radius(self, region: str) -> list[float | None]:
+        """For each speed, the smallest grid radius from which the region holds at every larger radius."""
+        out = []
+        grid = self.regions[region]
+        for j in range(len(self.speeds)):
+            column = grid[:, j]
+            ok = None
+            for i in range(len(self.radii) - 1, -1, -1):
+                if not column[i]:
+                    break
+                ok = float(self.radii[i])
+            out.append(ok)
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "radii": self.radii.tolist(),
+            "speeds": self.speeds.tolist(),
+            "regions": {k: v.tolist() for k, v in self.regions.items()},
+            "worst_min_distance": self.worst_min_distance.tolist(),
+            "safety_distance": self.safety_distance,
+            "eta0": self.eta0,
+            "numerical_obstacle_speed_max": self.numerical_obstacle_speed_max,
+            "smallest_radius": {k: self.smallest_radius(k) for k in REGIONS},
+        }
+
+
+def _encounter_spec(horizon: float):
+    spec = load_campaign_spec("straight-line-v1")
+    data = spec.model_dump(mode="json")
+    data["simulation"]["horizon"] = horizon
+    data["id"] = "envelope-v1"
+    return campaign_from_dict(data)
+
+
+def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 72) -> np.ndarray:
+    """Smallest minimum distance over relative headings, per (R, V_o), with the LOS law and latched
+    detection at R. The obstacle is on an exact collision course whose CPA lies far enough ahead that
+    the detector acquires at range R (as a camera would, not already inside it)."""
+    uav_speed = 23.0
+    rel = np.linspace(-math.pi, math.pi, headings, endpoint=False)
+    rr, vv, hh = np.meshgrid(radii, speeds, rel, indexing="ij")
+    closing = np.hypot(vv * np.cos(hh) - uav_speed, vv * np.sin(hh))
+    lead = np.where(closing > 1e-6, 1.2 * rr / np.maximum(closing, 1e-6) + 20.0, 60.0)
+    tcpa = np.minimum(lead, 3000.0)
+    horizon = float(math.ceil(tcpa.max() + 120.0))
+    spec = _encounter_spec(horizon)
+    n = rr.size
+    draws = EncounterDraws(
+        index=np.arange(n, dtype=np.int64),
+        time_to_cpa=tcpa.ravel(),
+        miss_distance=np.zeros(n),
+        relative_heading=hh.ravel(),
+        obstacle_speed=vv.ravel(),
+        detection_range=rr.ravel(),
+        weight=np.ones(n),
+        schedule_t=np.zeros((n, 0)),
+        schedule_w=np.zeros((n, 0)),
+    )
+    result = run_batch(lower(spec, draws, avoidance=True))
+    return result.min_distance.reshape(rr.shape).min(axis=2)
+
+
+def compute_envelope(
+    inputs: CertificateInputs | None = None,
+    radii: np.ndarray | None = None,
+    speeds: np.ndarray | None = None,
+    eta0: float = 0.2,
+    headings: int = 72,
+    turn_rate_max: float = 0.2,
+) -> Envelope:
+    base = replace(inputs or CertificateInputs(), eta0=eta0)
+    radii = np.geomspace(100.0, 5000.0, 18) if radii is None else np.asarray(radii, float)
+    speeds = np.array([0.0, 0.1, 0.2, 0.3, 0.443, 0.6, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0]) if speeds is None else np.asarray(speeds, float)
+    numerical = falsify(base, "strict", turn_rate_max=turn_rate_max).numerical_obstacle_speed_max
+    regions = {name: np.zeros((len(radii), len(speeds)), bool) for name in REGIONS}
+    for i, radius in enumerate(radii):
+        for j, speed in enumerate(speeds):
+            case = replace(base, detection_radius=float(radius), obstacle_speed=float(speed))
+            regions["paper"][i, j] = certify(case, "paper").holds
+            strict = certify(case, "strict")
+            regions["strict"][i, j] = strict.holds
+            others = all(c.holds for name, c in strict.conditions.items() if name != "(11)")
+            regions["numerical"][i, j] = others and numerical is not None and speed <= numerical
+    worst = empirical_worst_case(radii, speeds, headings)
+    regions["empirical"] = worst >= base.dsf
+    return Envelope(radii, speeds, regions, worst, base.dsf, eta0, numerical)
+
+
+def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = 32.0) -> float:
+    """Largest V_o (to ``tolerance``) below which every tested speed keeps the worst heading's minimum
+    distance at least d_sf = 50 m, for detection at ``radius``: a 0.5 m/s scan, then bisection."""
+    scan = np.arange(0.0, top + 1e-9, 0.5)
+    worst = empirical_worst_case(np.array([radius]), scan, headings)[0]
+    unsafe = np.flatnonzero(worst < 50.0)
+    if unsafe.size == 0:
+        return top
+    if unsafe[0] == 0:
+        return 0.0
+    lo, hi = scan[unsafe[0] - 1], scan[unsafe[0]]
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        if empirical_worst_case(np.array([radius]), np.array([mid]), headings)[0, 0] >= 50.0:
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)

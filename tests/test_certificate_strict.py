@@ -1,0 +1,199 @@
+"""Strict Lemma 1, design search, numerical falsification and the envelope."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from losca import ParameterError
+from losca.certificate import CertificateInputs, certify, lyapunov_matrices
+from losca.core import layout as L
+from losca.design import design_search
+from losca.envelope import REGIONS, compute_envelope
+from losca.falsify import boundary_max_rate, falsify
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    k=st.floats(0.5, 10.0),
+    vr_min=st.floats(10.0, 25.0),
+    spread=st.floats(0.0, 20.0),
+    where=st.floats(0.0, 1.0),
+    dd=st.floats(5.0, 500.0),
+    dsf=st.floats(5.0, 200.0),
+    btr=st.floats(0.0, 0.05),
+    cd_frac=st.floats(0.05, 0.99),
+    divisor=st.floats(2.5, 100.0),
+    eta0=st.floats(0.0, 0.5),
+    radius=st.floats(50.0, 1e5),
+    speed=st.floats(0.0, 5.0),
+)
+def test_strict_is_never_more_permissive(k, vr_min, spread, where, dd, dsf, btr, cd_frac, divisor, eta0, radius, speed):
+    base = CertificateInputs(
+        k=k, vr_min=vr_min, vr_max=vr_min + spread, vr=vr_min + where * spread, dd=dd, dsf=dsf, btr=btr,
+        lambda_v_divisor=divisor, eta0=eta0, detection_radius=radius, obstacle_speed=speed,
+    )  # fmt: skip
+    try:
+        paper_default = certify(base, "paper")
+    except ParameterError:  # no c_d > 0 satisfies (16): nothing to compare
+        return
+    shared = replace(base, cd=cd_frac * paper_default.c_d_max, lambda_v=paper_default.lambda_v)
+    paper, strict = certify(shared, "paper"), certify(shared, "strict")
+    if strict.holds:
+        assert paper.holds
+    for name, condition in strict.conditions.items():
+        if condition.holds:
+            assert paper.conditions[name].holds, name
+    assert strict.obstacle_speed_max <= paper.obstacle_speed_max + 1e-12
+    assert strict.min_detection_radius >= paper.min_detection_radius * (1 - 1e-12)
+    assert strict.guaranteed_distance >= paper.guaranteed_distance * (1 - 1e-12)
+
+
+def test_strict_takes_w_at_the_worst_speed():
+    strict = certify(CertificateInputs(), "strict")
+    grid = [np.linalg.eigvalsh(lyapunov_matrices(1.1, v, 18.0, 40.0)[1])[0] for v in np.linspace(18.0, 32.0, 141)]
+    assert strict.eig_W[0] == pytest.approx(min(grid), rel=1e-12)
+    assert strict.worst_vr == 18.0
+    assert strict.lambda_v == pytest.approx(min(grid) / (20 * strict.eig_P[1]))
+    assert strict.k_min == pytest.approx(max((2 * 32 / 40) / math.sqrt(4 * 32 / 18 - 1), 1.0))
+
+
+def test_strict_level_set_lies_inside_the_ball():
+    strict = certify(CertificateInputs(), "strict")
+    P = np.array(strict.P)
+    theta = np.linspace(0, 2 * np.pi, 721)
+    u = np.stack([np.cos(theta), np.sin(theta)])
+    rho = np.sqrt(strict.level / np.einsum("in,ij,jn->n", u, P, u))
+    assert rho.max() <= strict.omega_radius * (1 + 1e-12)
+    assert rho.max() == pytest.approx(strict.omega_radius, rel=1e-9)  # touches along P's smallest eigenvector
+
+
+def test_paper_numbers_still_reproduce_in_paper_mode():
+    c = certify(CertificateInputs(cd=0.3033), "paper")
+    assert round(c.lambda_v, 4) == 0.0116 and round(c.obstacle_speed_max, 4) == 0.4430
+
+
+def _rate_by_simulation(cert, ce, dt=1e-4):
+    """Finite difference of the set function along the simulator's own trajectory (ZOH kernel)."""
+    from losca.core.engine import simulate_kernel
+
+    d_d, eta, d = cert.inputs.dd, ce.eta, ce.distance
+    x0 = np.zeros(L.NX)
+    lam = 1.0
+    x0[L.X_PSIR] = eta + lam - math.pi / 2
+    x0[L.X_XO], x0[L.X_YO] = d * math.cos(lam), d * math.sin(lam)
+    x0[L.X_PSIO] = x0[L.X_PSIR] + ce.relative_heading
+    p = np.zeros(L.NP)
+    p[L.P_DT], p[L.P_VR], p[L.P_VR_MIN], p[L.P_VR_MAX] = dt, ce.uav_speed, ce.uav_speed, ce.uav_speed
+    p[L.P_OMEGA_MAX], p[L.P_OMEGA_TR] = 0.2, ce.tracking_rate
+    p[L.P_LAW], p[L.P_K], p[L.P_SIDE] = L.LAW_PAPER, cert.inputs.k, 1.0
+    p[L.P_SWITCH], p[L.P_T_ON], p[L.P_T_OFF] = L.SWITCH_TIME, 0.0, math.inf
+    p[L.P_OBSTACLE], p[L.P_VO] = L.OBSTACLE_STRAIGHT, ce.obstacle_speed
+    p[L.P_STOP_RANGE] = math.inf
+    empty = np.empty(0)
+    x1 = simulate_kernel(x0, p, empty, empty, 1, 0.0, np.empty((0, L.NR)), np.empty(L.NS))
+    P = np.array(cert.P)
+
+    def value(x):
+        dx, dy = x[L.X_XO] - x[L.X_XR], x[L.X_YO] - x[L.X_YR]
+        e = math.remainder(x[L.X_PSIR] - (math.atan2(dy, dx) - math.pi / 2), 2 * math.pi)
+        z = np.array([e / d_d, 1 / math.hypot(dx, dy)])
+        return float(z @ z) if cert.mode == "paper" else float(z @ P @ z)
+
+    return (value(x1) - value(x0)) / dt
+
+
+def test_falsification_finds_a_planted_counterexample():
+    """A claim of 20 m/s at the nominal speed is false; the reported point must really have V_dot > 0."""
+    inputs = CertificateInputs(vr=23.0, vr_min=18.0, vr_max=32.0)
+    result = falsify(inputs, "strict", claimed_obstacle_speed=20.0)
+    assert result.counterexamples and result.max_rate > 0
+    worst = max(result.counterexamples, key=lambda c: c.rate)
+    assert worst.obstacle_speed in (0.0, 20.0)
+    assert _rate_by_simulation(result.certificate, worst) == pytest.approx(worst.rate, rel=1e-2)
+
+
+def test_falsification_bound_at_the_nominal_speed_is_tight():
+    result = falsify(CertificateInputs(), "strict")
+    v = result.numerical_obstacle_speed_max_nominal_vr
+    assert v is not None and v > result.certificate.obstacle_speed_max  # Remark 2's conservatism, measured
+    cert, nominal = result.certificate, (23.0, 23.0)
+    assert boundary_max_rate(cert, v * 0.99, 0.2, uav_speeds=nominal)[0] < 0
+    assert boundary_max_rate(cert, v * 1.01, 0.2, uav_speeds=nominal)[0] >= 0
+    assert result.numerical_obstacle_speed_max is None  # over V_r in [18, 32] even a static obstacle breaks it
+    assert boundary_max_rate(cert, 0.0, 0.2)[1][0][1][2] > 28.0  # ... at the fast end of the speed range
+
+
+def test_design_optimum_passes_every_condition():
+    inputs = CertificateInputs(eta0=0.2, detection_radius=1155.0)
+    for mode in ("paper", "strict"):
+        result = design_search(inputs, mode)
+        best = result.best
+        assert best is not None
+        again = certify(replace(inputs, k=best.k, dd=best.dd, cd=best.cd, lambda_v=best.lambda_v), mode)
+        assert again.holds
+        assert again.obstacle_speed_max == pytest.approx(best.objective)
+        default = certify(inputs, mode)
+        assert best.objective >= (default.obstacle_speed_max if default.holds else 0.0)
+
+
+def test_design_for_detection_radius():
+    inputs = CertificateInputs(eta0=0.2, obstacle_speed=1.0)
+    best = design_search(inputs, "paper", "radius", grid=(6, 8, 5, 4)).best
+    assert best is not None
+    again = certify(replace(inputs, k=best.k, dd=best.dd, cd=best.cd, lambda_v=best.lambda_v, detection_radius=best.objective * 1.0001), "paper")
+    assert again.holds
+
+
+def test_envelope_regions():
+    env = compute_envelope(radii=np.array([150.0, 1155.0, 5000.0]), speeds=np.array([0.0, 0.3, 10.0, 30.0]), headings=8)
+    assert set(env.regions) == set(REGIONS)
+    assert not np.any(env.regions["strict"] & ~env.regions["paper"])
+    assert env.regions["paper"][1, 0] and not env.regions["paper"][1, 2]
+    assert env.regions["empirical"][2, 0] and not env.regions["empirical"][2, 3]
+    assert np.all(np.diff(env.worst_min_distance[:, 0]) > 0)  # detecting a static obstacle earlier helps
+
+
+def _cli(*args, cwd=None):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_cli_strict_side_by_side_json():
+    import json
+
+    proc = _cli("certify", "--mode", "strict", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["mode"] == "strict" and data["worst_vr"] == 18.0
+    assert set(data["side_by_side"]) == {"paper", "strict"}
+    assert data["side_by_side"]["paper"]["obstacle_speed_max"] > data["side_by_side"]["strict"]["obstacle_speed_max"]
+    bad = _cli("certify", "--mode", "loose")
+    assert bad.returncode == 2 and "--mode must be 'paper' or 'strict'" in bad.stderr
+
+
+def test_cli_falsify_json():
+    import json
+
+    proc = _cli("certify", "--mode", "strict", "--falsify", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert "numerical_obstacle_speed_max" in data and isinstance(data["counterexamples"], list)
+    assert data["counterexamples"] and data["numerical_obstacle_speed_max"] is None
+
+
+def test_cli_envelope_smoke(tmp_path):
+    import json
+
+    proc = _cli("envelope", "--headings", "8", "--out", str(tmp_path / "e"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert set(data["regions"]) == set(REGIONS)
+    assert (tmp_path / "e" / "envelope.png").exists()
+    limits = data["obstacle_speed_limit_at_radius"]
+    assert limits["paper"] == pytest.approx(0.443, abs=1e-3) and limits["strict"] is None
