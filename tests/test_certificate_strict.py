@@ -93,8 +93,10 @@ def _rate_by_simulation(cert, ce, dt=1e-4):
     p[L.P_SWITCH], p[L.P_T_ON], p[L.P_T_OFF] = L.SWITCH_TIME, 0.0, math.inf
     p[L.P_OBSTACLE], p[L.P_VO] = L.OBSTACLE_STRAIGHT, ce.obstacle_speed
     p[L.P_STOP_RANGE] = math.inf
+    p[L.P_PAN_LIMIT] = p[L.P_HALF_FOV] = math.pi
+    p[L.P_SLEW_RATE] = p[L.P_R_ACQ] = p[L.P_R_REL] = math.inf
     empty = np.empty(0)
-    x1 = simulate_kernel(x0, p, empty, empty, 1, 0.0, np.empty((0, L.NR)), np.empty(L.NS))
+    x1 = simulate_kernel(x0, p, empty, empty, 1, 0.0, np.uint64(0), np.empty((0, L.NR)), np.empty(L.NS))
     P = np.array(cert.P)
 
     def value(x):

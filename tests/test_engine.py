@@ -75,7 +75,10 @@ def test_detection_switch_reference(scenario1):
     from losca.scenarios.schema import DetectionSwitch
 
     avoidance = scenario1.avoidance.model_copy(
-        update={"switch": DetectionSwitch(kind="detection", acquire_range=700.0, release_range=900.0, latched=False)}
+        update={
+            "switch": DetectionSwitch(kind="detection", acquire_range=700.0, release_range=900.0, latched=False),
+            "coast_time": 0.0,
+        }
     )
     scenario = with_rate(scenario1, 1000.0).model_copy(update={"avoidance": avoidance})
     problem = build_problem(scenario, obstacle_speed=18.0)
@@ -94,6 +97,7 @@ def _batch(problems):
         np.zeros((n, 0)),
         problems[0].n_steps,
         np.zeros(n),
+        np.zeros(n, dtype=np.uint64),
         summaries,
     )
     return summaries

@@ -10,11 +10,13 @@ from hypothesis import strategies as st
 
 from losca.core import layout as L
 from losca import load_scenario
+from losca.core import laws as law_module
 from losca.core.laws import (
     attacker_speed,
     law_params,
     attacker_turn_rate,
-    los_law,
+    los_command,
+    observe,
     paper_law,
     saturate,
     tracking_speed,
@@ -33,11 +35,20 @@ def test_paper_law_signs():
     assert paper_law(math.pi, math.pi / 2, 1.1, -1.0) == pytest.approx(0.0)  # mirrored: obstacle on the right
 
 
-def test_los_law_sees_no_range_or_obstacle_velocity():
-    names = set(inspect.signature(los_law.py_func).parameters)
-    assert names == {"t", "psi_r", "lam", "law"}
+FORBIDDEN = {"X_XO", "X_YO", "X_PSIO", "P_VO", "P_VO_MIN", "P_VO_MAX", "distance", "los_angle", "range_rate", "los_rate"}
+LAW_FIELDS = {"P_LAW", "P_K", "P_SIDE", "P_SIDE_POLICY", "P_BETA", "P_ADAPT_GAIN", "P_ADAPT_RATE", "P_COAST_TIME", "P_RATE_TAU", "P_THREAT_RATE"}
+
+
+def test_los_laws_cannot_read_range_or_obstacle_velocity():
+    """Fails if an LOS-only law's code path gains access to the true state."""
+    assert set(inspect.signature(los_command.py_func).parameters) == {"t", "psi_r", "switch_on", "state", "law"}
+    assert set(inspect.signature(observe.py_func).parameters) == {"bearing", "stamp", "state", "law"}
+    for fn in (los_command, observe, law_module._bias, law_module.paper_law, law_module.threat_confirmed):
+        assert not FORBIDDEN & set(fn.py_func.__code__.co_names), fn.__name__
+    read = {name for name in law_params.py_func.__code__.co_names if name.startswith("P_")}
+    assert read == LAW_FIELDS
     law = law_params(build_problem(load_scenario("paper-scenario-1-v1")).p)
-    assert len(law) == 3  # code, gain, side: no range, no obstacle velocity
+    assert len(law) == len(LAW_FIELDS)
 
 
 @given(finite, finite, angle, finite, finite, angle)
@@ -87,20 +98,25 @@ def test_time_switch():
     assert [update_switch(t, 0.0, 0.0, p) for t in (9.99, 10.0, 19.99, 20.0)] == [0.0, 1.0, 1.0, 0.0]
 
 
-def test_detection_switch_hysteresis():
-    p = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_R_ACQ=500.0, P_R_REL=800.0, P_LATCHED=0.0)
-    on = 0.0
-    trace = []
+def test_detection_hysteresis_lives_in_the_sensor():
+    from losca.core.sensors import track
+
+    omni = (0.0, 0.0, 0.0, math.pi, math.inf, math.pi, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
+    tracked, trace = 0.0, []
     for d in (900.0, 600.0, 500.0, 700.0, 800.0, 800.1, 700.0):
-        on = update_switch(0.0, d, on, p)
-        trace.append(on)
+        tracked, _ = track(tracked, 0.0, 0.3, d, omni, 500.0, 800.0)
+        trace.append(tracked)
     assert trace == [0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0]
+    narrow = (0.0, 0.0, 0.0, 0.0, math.inf, 0.5, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
+    assert track(0.0, 0.0, 0.6, 100.0, narrow, 500.0, 800.0)[0] == 0.0  # outside the field of regard
+    assert track(1.0, 0.0, 0.6, 100.0, narrow, 500.0, 800.0)[0] == 0.0  # leaves the field of view
 
 
-def test_detection_switch_latched():
-    p = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_R_ACQ=500.0, P_R_REL=500.0, P_LATCHED=1.0)
-    assert update_switch(0.0, 1e6, 1.0, p) == 1.0
-    assert update_switch(0.0, 499.0, 0.0, p) == 1.0
+def test_detection_switch_follows_the_bearing_stream():
+    released = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_LATCHED=0.0)
+    assert [update_switch(0.0, s, on, released) for s, on in ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))] == [0.0, 1.0, 1.0, 0.0]
+    latched = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_LATCHED=1.0)
+    assert update_switch(0.0, 0.0, 1.0, latched) == 1.0
 
 
 def test_switch_recorded_every_step(scenario1):

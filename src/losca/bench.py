@@ -9,6 +9,7 @@ from __future__ import annotations
 import resource
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ def _stepping(batch: EncounterBatch) -> EncounterBatch:
     p = batch.p.copy()
     p[:, L.P_COAST] = 0.0
     p[:, L.P_STOP_RANGE] = np.inf
-    return EncounterBatch(batch.x0, p, batch.schedule_t, batch.schedule_w, batch.n_steps)
+    return replace(batch, p=p)
 
 
 def _timed(fn):
@@ -41,10 +42,10 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, np.random.default_rng(seed), 0, n_batch * available_threads())
     batch = _stepping(lower(spec, draws, avoidance=True))
-    run_batch(EncounterBatch(batch.x0[:2], batch.p[:2], batch.schedule_t[:2], batch.schedule_w[:2], 50), 1)
+    run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1)
 
     def rows(k: int) -> EncounterBatch:
-        return EncounterBatch(batch.x0[:k], batch.p[:k], batch.schedule_t[:k], batch.schedule_w[:k], batch.n_steps)
+        return batch.rows(slice(0, k))
 
     one, t_one = _timed(lambda: run_batch(rows(n_batch), 1))
     every, t_all = _timed(lambda: run_batch(rows(n_batch * available_threads()), available_threads()))

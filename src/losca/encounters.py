@@ -222,6 +222,7 @@ class EncounterDraws:
     weight: np.ndarray
     schedule_t: np.ndarray  # (n, M), NaN padded
     schedule_w: np.ndarray
+    seeds: np.ndarray  # (n,) uint64
 
     COLUMNS = ("index", "time_to_cpa", "miss_distance", "relative_heading", "obstacle_speed", "detection_range", "weight")
 
@@ -258,6 +259,7 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
         weight=np.ones(n),
         schedule_t=schedule_t,
         schedule_w=schedule_w,
+        seeds=rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64),
     )
 
 
@@ -276,6 +278,13 @@ class EncounterBatch:
     schedule_t: np.ndarray  # (N, M)
     schedule_w: np.ndarray
     n_steps: int
+    seeds: np.ndarray  # (N,) uint64: each encounter's sensor stream
+
+    def rows(self, which) -> EncounterBatch:
+        """The encounters ``which`` (a slice or index array) of this batch."""
+        return EncounterBatch(
+            self.x0[which], self.p[which], self.schedule_t[which], self.schedule_w[which], self.n_steps, self.seeds[which]
+        )
 
 
 def _nominal_record(spec: CampaignSpec) -> tuple[np.ndarray, float]:
@@ -289,7 +298,7 @@ def _nominal_record(spec: CampaignSpec) -> tuple[np.ndarray, float]:
         x0[L.X_XVT], x0[L.X_YVT], x0[L.X_PSIVT] = task.x, task.y, task.heading
     record = np.empty((spec.n_steps + 1, L.NR))
     empty = np.empty(0)
-    simulate_kernel(x0, p, empty, empty, spec.n_steps, 0.0, record, np.empty(L.NS))
+    simulate_kernel(x0, p, empty, empty, spec.n_steps, 0.0, np.uint64(0), record, np.empty(L.NS))
     return record, float(p[L.P_DT])
 
 
@@ -363,5 +372,5 @@ def lower(spec: CampaignSpec, draws: EncounterDraws, avoidance: bool) -> Encount
         task = spec.uav.task
         x0[:, L.X_XVT], x0[:, L.X_YVT], x0[:, L.X_PSIVT] = task.x, task.y, task.heading
     x0[:, L.X_XO], x0[:, L.X_YO], x0[:, L.X_PSIO] = start_o[:, 0], start_o[:, 1], psi_o
-    return EncounterBatch(x0, p, draws.schedule_t, draws.schedule_w, spec.n_steps)
+    return EncounterBatch(x0, p, draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds)
 

@@ -51,6 +51,7 @@ def run_batch(batch: EncounterBatch, threads: int | None = None) -> BatchSummary
             np.ascontiguousarray(batch.schedule_w),
             batch.n_steps,
             np.zeros(n),
+            np.ascontiguousarray(batch.seeds, dtype=np.uint64),
             summaries,
         )
     finally:
@@ -73,7 +74,9 @@ def run_one(batch: EncounterBatch, j: int) -> tuple[dict[str, np.ndarray], np.nd
     """The single-run path for encounter ``j`` of ``batch``: its recorded time series and S_* summary."""
     record = np.empty((batch.n_steps + 1, L.NR))
     summary = np.empty(L.NS)
-    simulate_kernel(batch.x0[j], batch.p[j], batch.schedule_t[j], batch.schedule_w[j], batch.n_steps, 0.0, record, summary)
+    simulate_kernel(
+        batch.x0[j], batch.p[j], batch.schedule_t[j], batch.schedule_w[j], batch.n_steps, 0.0, np.uint64(batch.seeds[j]), record, summary
+    )
     steps = int(summary[L.S_STEPS])
     data = {name: record[: steps + 1, k].copy() for k, name in enumerate(L.RECORD_COLUMNS)}
     return data, summary

@@ -96,6 +96,7 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
         weight=np.ones(n),
         schedule_t=np.zeros((n, 0)),
         schedule_w=np.zeros((n, 0)),
+        seeds=np.zeros(n, dtype=np.uint64),
     )
     result = run_batch(lower(spec, draws, avoidance=True))
     return result.min_distance.reshape(rr.shape).min(axis=2)

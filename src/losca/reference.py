@@ -14,7 +14,8 @@ from scipy.integrate import solve_ivp
 
 from .core import layout as L
 from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, obstacle_params, scheduled_rate, uav_params
-from .core.laws import law_params
+from .core.geometry import los_angle
+from .core.laws import law_params, los_command
 from .core.switching import switch_params
 from .core.geometry import distance
 from .core.switching import update_switch
@@ -49,9 +50,16 @@ def _rhs_factory(problem: Problem, switch_on: float):
     p, st, sw = problem.p, problem.schedule_t, problem.schedule_w
     uav, law, obstacle = uav_params(p), law_params(p), obstacle_params(p)
     virtual_target = int(p[L.P_TASK]) == L.TASK_VIRTUAL_TARGET
+    code = int(p[L.P_LAW])
+    if code not in (L.LAW_NONE, L.LAW_PAPER, L.LAW_BIASED) or p[L.P_SIDE_POLICY] != L.SIDE_FIXED:
+        raise ParameterError("the continuous reference supports the paper and biased laws with a fixed side only")
 
     def rhs(t, x):
-        u = commands(t, tuple(x), switch_on, uav, law, obstacle, scheduled_rate(t, st, sw))
+        omega_ca = 0.0
+        if switch_on != 0.0 and code != L.LAW_NONE:
+            bearing = los_angle(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO])
+            omega_ca, _ = los_command(t, x[L.X_PSIR], 1.0, (p[L.P_SIDE], 1.0, t, bearing, 0.0, 2.0), law)
+        u = commands(t, tuple(x), omega_ca, uav, obstacle, scheduled_rate(t, st, sw))
         dx = np.zeros(L.NX)
         dx[L.X_XR] = u[U_VR] * math.cos(x[L.X_PSIR])
         dx[L.X_YR] = u[U_VR] * math.sin(x[L.X_PSIR])
@@ -79,7 +87,8 @@ def simulate_reference(problem: Problem, *, rtol: float = 1e-11, atol: float = 1
     breaks.update(float(v) for v in problem.schedule_t if 0.0 < v < horizon)
     t, x = 0.0, problem.x0.copy()
     switch = switch_params(p)
-    on = update_switch(0.0, distance(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO]), 0.0, switch)
+    seen = 1.0 if distance(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO]) <= p[L.P_R_ACQ] else 0.0
+    on = update_switch(0.0, seen, 0.0, switch)
     segments, n_eval = [], 0
     while t < horizon:
         t_end = min(b for b in breaks if b > t)

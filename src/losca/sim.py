@@ -10,7 +10,6 @@ import numpy as np
 
 from .core import layout as L
 from .core.engine import U_VR, commands, obstacle_params, simulate_kernel, uav_params
-from .core.laws import law_params
 from .errors import ScenarioError
 from .geometry import min_miss_heading
 from .jsonio import write_json
@@ -33,6 +32,7 @@ class Problem:
     schedule_t: np.ndarray
     schedule_w: np.ndarray
     n_steps: int
+    seed: int = 0
 
     @property
     def dt(self) -> float:
@@ -73,6 +73,10 @@ def base_parameters(uav: UavSpec, control_rate: float, law: str | None, k: float
     p[L.P_STOP_RANGE] = math.inf
     p[L.P_STOP_DISTANCE] = 0.0
     p[L.P_COAST] = 1.0
+    p[L.P_PAN_LIMIT] = math.pi  # the ideal sensor: omnidirectional, exact, every step
+    p[L.P_HALF_FOV] = math.pi
+    p[L.P_SLEW_RATE] = math.inf
+    p[L.P_R_ACQ] = p[L.P_R_REL] = math.inf
     return p
 
 
@@ -81,6 +85,7 @@ def _parameters(scenario: Scenario, avoidance: bool) -> np.ndarray:
     p = base_parameters(scenario.uav, scenario.simulation.control_rate, avo.law if avoidance else None, avo.k)
     if avoidance:
         switch = avo.switch
+        p[L.P_COAST_TIME] = avo.coast_time
         if switch.kind == "time":
             p[L.P_SWITCH] = L.SWITCH_TIME
             p[L.P_T_ON] = switch.t_on
@@ -129,8 +134,8 @@ def _place_obstacle(scenario: Scenario, x: np.ndarray, p: np.ndarray, speed: flo
     nominal[L.P_LAW], nominal[L.P_SWITCH] = L.LAW_NONE, L.SWITCH_NEVER
     n = round(at.time / p[L.P_DT])
     empty = np.empty(0)
-    at_t = simulate_kernel(x, nominal, empty, empty, n, 0.0, np.empty((0, L.NR)), np.empty(L.NS))
-    u = commands(n * p[L.P_DT], tuple(at_t), 0.0, uav_params(nominal), law_params(nominal), obstacle_params(nominal), 0.0)
+    at_t = simulate_kernel(x, nominal, empty, empty, n, 0.0, np.uint64(0), np.empty((0, L.NR)), np.empty(L.NS))
+    u = commands(n * p[L.P_DT], tuple(at_t), 0.0, uav_params(nominal), obstacle_params(nominal), 0.0)
     if at.heading == "min-miss":
         heading = min_miss_heading(at.bearing, at.range, at_t[L.X_PSIR], u[U_VR], speed)
     else:
@@ -249,7 +254,9 @@ def run_problem(problem: Problem) -> SimulationResult:
     """Fly an already lowered :class:`Problem`."""
     record = np.empty((problem.n_steps + 1, L.NR))
     summary = np.empty(L.NS)
-    simulate_kernel(problem.x0, problem.p, problem.schedule_t, problem.schedule_w, problem.n_steps, 0.0, record, summary)
+    simulate_kernel(
+        problem.x0, problem.p, problem.schedule_t, problem.schedule_w, problem.n_steps, 0.0, np.uint64(problem.seed), record, summary
+    )
     data = {name: record[:, i].copy() for i, name in enumerate(L.RECORD_COLUMNS)}
     scenario = problem.scenario
     return SimulationResult(

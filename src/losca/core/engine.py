@@ -14,22 +14,36 @@ from numba import njit, prange
 
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
+from .baselines import full_info_command
 from .laws import (
     attacker_speed,
     attacker_turn_rate,
+    initial_law_state,
     law_params,
-    los_law,
+    los_command,
+    observe,
     saturate,
+    threat_confirmed,
     tracking_speed,
     tracking_turn_rate,
 )
+from .sensors import frame, is_ideal, sensor_params, slew, track
 from .layout import (
+    LAW_CODE,
+    LAW_COAST_TIME,
+    LAW_FULL_INFO,
+    LAW_NONE,
     NR,
+    P_HEADING_GAIN,
+    P_PROTECT_RADIUS,
+    SEN_FRAME_DT,
+    SEN_LATENCY,
+    SEN_R_ACQ,
+    SEN_R_REL,
     OBSTACLE_STRAIGHT,
     P_COAST,
     S_HOLDS,
     SW_MODE,
-    SW_R_ACQ,
     SW_T_OFF,
     SW_T_ON,
     SWITCH_DETECTION,
@@ -144,11 +158,10 @@ def scheduled_rate(t, schedule_t, schedule_w):
 
 
 @njit(cache=True)
-def commands(t, x, switch_on, uav, law, obstacle, scheduled_turn_rate):
-    """Every law evaluated at time ``t`` for the state tuple ``x``.
-
-    The avoidance law receives (t, psi_r, lambda, law tuple) only, and lambda is measured only while
-    the switch is on. Total UAV turn rate saturated, Eq. (13).
+def commands(t, x, omega_ca, uav, obstacle, scheduled_turn_rate):
+    """The task, obstacle and total turn-rate commands at time ``t`` for the state tuple ``x``, given the
+    avoidance command ``omega_ca`` (computed by the caller: :func:`avoidance_command`). Total UAV turn
+    rate saturated, Eq. (13).
 
     Returns
     -------
@@ -170,9 +183,6 @@ def commands(t, x, switch_on, uav, law, obstacle, scheduled_turn_rate):
     else:
         v_r = uav[UAV_SPEED]
         omega_tr = uav[UAV_OMEGA_TR]
-    omega_ca = 0.0
-    if switch_on != 0.0:
-        omega_ca = los_law(t, psi_r, los_angle(x_r, y_r, x[X_XO], x[X_YO]), law)
     b = uav[UAV_OMEGA_MAX]
     omega_r = saturate(omega_tr + omega_ca, -b, b)
 
@@ -221,6 +231,28 @@ def hold_step(x, dirs, u, uav, dt):
 
 
 @njit(cache=True)
+def avoidance_command(t, x, switch_on, law, law_state, uav, obstacle, scheduled_turn_rate, full_info):
+    """omega_ca from the configured law: (omega_ca, new law state).
+
+    An LOS-only law sees (t, psi_r) and its own memory of measured bearings only. A full-information
+    baseline (``full_info``: (code, protected radius, heading gain)) reads the TRUE relative state.
+    """
+    code = int(law[LAW_CODE])
+    if code == LAW_NONE:
+        return 0.0, law_state
+    if code >= LAW_FULL_INFO:
+        if switch_on == 0.0:
+            return 0.0, law_state
+        u = commands(t, x, 0.0, uav, obstacle, scheduled_turn_rate)
+        omega = full_info_command(
+            code, x[X_XO] - x[X_XR], x[X_YO] - x[X_YR], u[U_VO] * math.cos(x[X_PSIO]), u[U_VO] * math.sin(x[X_PSIO]),
+            x[X_PSIR], u[U_VR], full_info[1], full_info[2], uav[UAV_OMEGA_MAX],
+        )  # fmt: skip
+        return omega, law_state
+    return los_command(t, x[X_PSIR], switch_on, law_state, law)
+
+
+@njit(cache=True)
 def _entry_time(rx, ry, vx, vy, radius):
     """First s >= 0 with |r + v s| <= radius for linear relative motion (inf if never; 0 if inside)."""
     if radius <= 0.0:
@@ -254,7 +286,7 @@ def _opening_beyond_time(rx, ry, vx, vy, radius):
 
 
 @njit(cache=True)
-def coast_holds(i, n_steps, dt, x, u, on, sw, stop_range, stop_after, stop_distance, next_change):
+def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change):
     """How many holds from step ``i`` can be covered by one exact hold because nothing can change.
 
     Applies while the switch is off and both vehicles fly straight with constant commands (the
@@ -277,8 +309,8 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, stop_range, stop_after, stop_dista
             limit = min(limit, sw[SW_T_ON] - t)
         elif t < sw[SW_T_OFF]:
             return 0
-    elif mode == SWITCH_DETECTION:
-        limit = min(limit, _entry_time(rx, ry, vx, vy, sw[SW_R_ACQ]))
+    else:
+        limit = min(limit, _entry_time(rx, ry, vx, vy, r_acq))
     limit = min(limit, _entry_time(rx, ry, vx, vy, stop_distance))
     if stop_range < math.inf:
         limit = min(limit, max(stop_after - t, _opening_beyond_time(rx, ry, vx, vy, stop_range)))
@@ -313,7 +345,7 @@ def _record_row(out, i, t, x, u, switch_on):
 
 
 @njit(cache=True)
-def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, summary):
+def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, record, summary):
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold.
 
     At each step t_i = i dt: update the switch from the detector, evaluate :func:`commands`, record,
@@ -331,6 +363,8 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     ----------
     x0 : ndarray (NX,)
         Initial state (not modified).
+    seed : uint64
+        Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
     record : ndarray (n_steps + 1, NR) or (0, NR)
         Time series written here when it has rows; row i holds the state at t_i and the commands
         computed there (the last row's commands are not applied). Rows after an early stop are NaN.
@@ -347,6 +381,13 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     law = law_params(p)
     obstacle = obstacle_params(p)
     sw = switch_params(p)
+    sen = sensor_params(p)
+    ideal = is_ideal(sen)
+    r_acq, r_rel = sen[SEN_R_ACQ], sen[SEN_R_REL]
+    full_info = (law[LAW_CODE], p[P_PROTECT_RADIUS], p[P_HEADING_GAIN])
+    uses_bearing = int(law[LAW_CODE]) != LAW_NONE or int(sw[SW_MODE]) == SWITCH_DETECTION
+    law_state = initial_law_state(law)
+    coast_time = law[LAW_COAST_TIME]
     kind = int(obstacle[OBS_KIND])
     scheduled = kind == OBSTACLE_TURN_SCHEDULE
     may_coast = (
@@ -371,12 +412,52 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
     path = 0.0
     flown = n_steps
     holds = 0
+    # sensor state: track flag, gimbal pan, dropout chain, frame clock, noise stream, latency queue
+    tracked = 0.0
+    gimbal = 0.0
+    bad = 0.0
+    rng = seed
+    next_frame = 0.0
+    frame_dt = sen[SEN_FRAME_DT]
+    depth = 1 if ideal else int(math.ceil(sen[SEN_LATENCY] / max(frame_dt, dt))) + 2
+    queue_t = np.empty(depth)
+    queue_b = np.empty(depth)
+    queue_s = np.empty(depth)
+    queue_head = 0
+    queue_len = 0
+    bearing = math.nan
+    stamp = -math.inf
     i = 0
     while True:
         t = i * dt
-        on = update_switch(t, d, on, sw)
+        if uses_bearing and (tracked != 0.0 or d <= r_acq):
+            lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
+            azimuth = wrap_angle(lam - x[X_PSIR])
+            tracked, gimbal = track(tracked, gimbal, azimuth, d, sen, r_acq, r_rel)
+            if tracked != 0.0:
+                if ideal:
+                    bearing, stamp = lam, t
+                else:
+                    gimbal = slew(gimbal, azimuth, sen, dt)
+                    if t >= next_frame:
+                        next_frame = t + frame_dt
+                        rng, bad, measured = frame(rng, bad, lam, x[X_PSIR], gimbal, sen)
+                        if measured == measured and queue_len < depth:
+                            slot = (queue_head + queue_len) % depth
+                            queue_t[slot] = t + sen[SEN_LATENCY]
+                            queue_b[slot] = measured
+                            queue_s[slot] = t
+                            queue_len += 1
+        while queue_len > 0 and queue_t[queue_head] <= t:
+            bearing, stamp = queue_b[queue_head], queue_s[queue_head]
+            queue_head = (queue_head + 1) % depth
+            queue_len -= 1
+        law_state = observe(bearing, stamp, law_state, law)
+        seen = 1.0 if (t - stamp <= coast_time and threat_confirmed(law_state, law)) else 0.0
+        on = update_switch(t, seen, on, sw)
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
-        u = commands(t, x, on, uav, law, obstacle, rate)
+        omega_ca, law_state = avoidance_command(t, x, on, law, law_state, uav, obstacle, rate, full_info)
+        u = commands(t, x, omega_ca, uav, obstacle, rate)
         dev = cross_track(x[X_XR], x[X_YR], path_x, path_y, path_ux, path_uy, path_radius)
         if dev > max_dev:
             max_dev = dev
@@ -396,7 +477,8 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
                     if schedule_t[k] > t:
                         next_change = schedule_t[k]
                         break
-            span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, stop_range, stop_after, stop_distance, next_change))
+            if tracked == 0.0 and queue_len == 0:
+                span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change))
         if span > 1:
             start = x
             start_dirs = dirs
@@ -428,9 +510,9 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
             flown = i
             if keep:
                 t_end = flown * dt
-                on = update_switch(t_end, d_next, on, sw)
                 rate = scheduled_rate(t_end, schedule_t, schedule_w) if scheduled else 0.0
-                _record_row(record, flown, t_end, x, commands(t_end, x, on, uav, law, obstacle, rate), on)
+                omega_end, _ = avoidance_command(t_end, x, on, law, law_state, uav, obstacle, rate, full_info)
+                _record_row(record, flown, t_end, x, commands(t_end, x, omega_end, uav, obstacle, rate), on)
                 record[flown + 1 :, :] = np.nan
             break
         ax = bx
@@ -451,7 +533,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, record, sum
 
 
 @njit(cache=True, parallel=True)
-def simulate_batch(x0, p, schedule_t, schedule_w, n_steps, switch0, summaries):
+def simulate_batch(x0, p, schedule_t, schedule_w, n_steps, switch0, seeds, summaries):
     """Fly every row of ``x0`` / ``p`` with :func:`simulate_kernel`, in parallel over encounters.
 
     ``schedule_t`` / ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first
@@ -459,4 +541,4 @@ def simulate_batch(x0, p, schedule_t, schedule_w, n_steps, switch0, summaries):
     """
     empty = np.empty((0, NR))
     for j in prange(x0.shape[0]):
-        simulate_kernel(x0[j], p[j], schedule_t[j], schedule_w[j], n_steps, switch0[j], empty, summaries[j])
+        simulate_kernel(x0[j], p[j], schedule_t[j], schedule_w[j], n_steps, switch0[j], seeds[j], empty, summaries[j])

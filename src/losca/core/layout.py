@@ -27,7 +27,16 @@ OBSTACLE_TURN_SCHEDULE = 2  # piecewise-constant turn rate at constant speed
 OBSTACLE_ATTACKER = 3  # pursuit laws of Section 4.2
 
 LAW_NONE = 0
-LAW_PAPER = 1  # omega_ca = -k eta, Eq. (7); side +1 obstacle on the left, -1 mirrored
+LAW_PAPER = 1  # omega_ca = -k eta_s, Eq. (7); side s = +1 obstacle on the left, -1 mirrored
+LAW_BIASED = 2  # omega_ca = -k (eta_s + s beta): drives eta_s to -s beta, so that d_dot > 0 (static)
+LAW_ADAPTIVE = 3  # biased, with beta raised while the filtered bearing rate is small (collision course)
+LAW_FULL_INFO = 10  # codes from here on are full-information baselines (true relative state)
+LAW_VELOCITY_OBSTACLE = 10  # FULL-INFO: heading nearest the current one outside the collision cone
+LAW_MVP = 11  # FULL-INFO: modified voltage potential (BlueSky's MVP), heading-only resolution
+
+SIDE_FIXED = 0  # the law's configured side
+SIDE_SHORTEST = 1  # at activation, the side that needs the smaller turn
+SIDE_PASS_BEHIND = 2  # at activation, the side that passes behind the obstacle (sign of lambda_dot)
 
 SWITCH_NEVER = 0
 SWITCH_TIME = 1  # on for t_on <= t < t_off
@@ -72,7 +81,26 @@ P_PATH_UX = 34  # line direction (unit vector), unused for a circle
 P_PATH_UY = 35
 P_PATH_RADIUS = 36  # circle radius [m]; 0 for a straight line
 P_COAST = 37  # 1.0: while nothing can change, cover many holds by one exact hold (see engine.coast_holds)
-NP = 38
+P_SIDE_POLICY = 38
+P_BETA = 39  # bias angle beta [rad]
+P_ADAPT_GAIN = 40  # adaptive law: beta (1 + gain exp(-|lambda_dot| / rate))
+P_ADAPT_RATE = 41  # [rad/s]
+P_COAST_TIME = 42  # coast policy: dead-reckon the last bearing this long, then omega_ca = 0 [s]
+P_RATE_TAU = 43  # time constant of the bearing-rate filter [s]
+P_THREAT_RATE = 44  # threat test: activate only while |filtered lambda_dot| <= this (0: off) [rad/s]
+P_PROTECT_RADIUS = 45  # full-info baselines: protected radius [m]
+P_HEADING_GAIN = 46  # full-info baselines: heading-error gain [1/s]
+P_NOISE = 47  # sensor: Gaussian bearing noise (1 sigma) [rad]
+P_SENSOR_BIAS = 48  # sensor: bearing bias [rad]
+P_FOCAL_PX = 49  # sensor: focal length in pixels (0: no quantisation)
+P_PAN_LIMIT = 50  # sensor: gimbal pan limit [rad]
+P_SLEW_RATE = 51  # sensor: gimbal slew rate [rad/s]
+P_HALF_FOV = 52  # sensor: camera half field of view [rad]
+P_FRAME_DT = 53  # sensor: frame period [s] (0: every control step)
+P_LATENCY = 54  # sensor: latency [s]
+P_DROPOUT = 55  # sensor: stationary fraction of dropped frames
+P_BURST = 56  # sensor: mean dropout burst length [frames] (1: independent)
+NP = 57
 
 # ---- parameter groups handed to the hot functions (tuples of floats: numba passes them by value,
 # whereas every array argument costs a reference-count round trip per call) ---------------------
@@ -80,6 +108,33 @@ NP = 38
 LAW_CODE = 0
 LAW_K = 1
 LAW_SIDE = 2
+LAW_SIDE_POLICY = 3
+LAW_BETA = 4
+LAW_ADAPT_GAIN = 5
+LAW_ADAPT_RATE = 6
+LAW_COAST_TIME = 7
+LAW_RATE_TAU = 8
+LAW_THREAT_RATE = 9
+# law state (the law's own memory, built from its measurements only)
+LS_SIDE = 0  # side in use
+LS_ACTIVE = 1  # 1 once a side has been chosen for the current activation
+LS_STAMP = 2  # time stamp of the last bearing [s] (-inf: none yet)
+LS_BEARING = 3  # last bearing [rad]
+LS_RATE = 4  # filtered bearing rate [rad/s]
+LS_COUNT = 5  # bearings received
+# sensor tuple
+SEN_NOISE = 0
+SEN_BIAS = 1
+SEN_FOCAL_PX = 2
+SEN_PAN_LIMIT = 3
+SEN_SLEW_RATE = 4
+SEN_HALF_FOV = 5
+SEN_FRAME_DT = 6
+SEN_LATENCY = 7
+SEN_DROPOUT = 8
+SEN_BURST = 9
+SEN_R_ACQ = 10
+SEN_R_REL = 11
 # switch tuple
 SW_MODE = 0
 SW_T_ON = 1

@@ -11,8 +11,6 @@ from .layout import (
     P_T_ON,
     SW_LATCHED,
     SW_MODE,
-    SW_R_ACQ,
-    SW_R_REL,
     SW_T_OFF,
     SW_T_ON,
     SWITCH_DETECTION,
@@ -27,19 +25,20 @@ def switch_params(p):
 
 
 @njit(cache=True)
-def update_switch(t, detected_range, on, sw):
+def update_switch(t, seen, on, sw):
     """Next switch state (1.0 on, 0.0 off) from the switch tuple ``sw``.
 
-    ``detected_range`` feeds only the binary detector (acquire at d <= R_acq, release at d > R_rel);
-    it never reaches the avoidance law.
+    Detection mode is LOS-only: ``seen`` says whether the sensor holds a recent bearing (and, when the
+    threat test is on, a near-constant one). It switches on when seen and, unless latched, off when not.
+    The sensor's own acquire/release ranges give the hysteresis.
     """
     mode = int(sw[SW_MODE])
     if mode == SWITCH_TIME:
         return 1.0 if (t >= sw[SW_T_ON] and t < sw[SW_T_OFF]) else 0.0
     if mode == SWITCH_DETECTION:
         if on == 0.0:
-            return 1.0 if detected_range <= sw[SW_R_ACQ] else 0.0
-        if sw[SW_LATCHED] == 0.0 and detected_range > sw[SW_R_REL]:
+            return 1.0 if seen != 0.0 else 0.0
+        if sw[SW_LATCHED] == 0.0 and seen == 0.0:
             return 0.0
         return 1.0
     return 0.0

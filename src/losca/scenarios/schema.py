@@ -208,6 +208,7 @@ class AvoidanceSpec(_Spec):
 
     law: Literal["paper", "paper-mirrored"] = "paper"
     k: Positive = 1.1
+    coast_time: NonNegative = 1.0
     switch: Annotated[Union[TimeSwitch, DetectionSwitch], Field(discriminator="kind")]
 
 
