@@ -309,7 +309,7 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
             limit = min(limit, sw[SW_T_ON] - t)
         elif t < sw[SW_T_OFF]:
             return 0
-    else:
+    elif mode == SWITCH_DETECTION:
         limit = min(limit, _entry_time(rx, ry, vx, vy, r_acq))
     limit = min(limit, _entry_time(rx, ry, vx, vy, stop_distance))
     if stop_range < math.inf:
