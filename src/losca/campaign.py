@@ -19,7 +19,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import __version__
-from .encounters import CampaignSpec, draw_encounters, lower, nominal_states
+from .encounters import CampaignSpec, draw_encounters, lower
 from .engine import available_threads, run_batch
 from .errors import LoscaError, ParameterError
 from .jsonio import write_json
@@ -89,7 +89,7 @@ def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int,
         if avoidance:
             columns["time_in_avoidance"] = result.time_in_avoidance
             columns["first_detection"] = result.first_detection
-            columns["extra_path_length"] = result.path_length - nominal_states(spec, result.duration)[:, 4]
+            columns["extra_path_length"] = result.extra_path_length
     return columns
 
 

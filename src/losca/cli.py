@@ -345,6 +345,59 @@ def envelope(
     console.print(f"wrote {out / 'envelope.json'}, {figure}")
 
 
+@app.command()
+def laws(as_json: bool = typer.Option(False, "--json", help="Print the registry as JSON.")) -> None:
+    """List the avoidance laws and their parameters (LOS-only and full-info baselines)."""
+    from .laws import LAWS
+
+    if as_json:
+        _print_json({name: info.to_dict() for name, info in LAWS.items()})
+        return
+    table = Table("law", "kind", "description", "parameters (default)", title="Avoidance laws", show_lines=True)
+    for info in LAWS.values():
+        params = ", ".join(f"{k}={v.default}" + (f" {v.unit}" if v.unit else "") for k, v in info.params.items())
+        table.add_row(info.name, "full-info" if info.full_info else "LOS-only", info.description, params or "-")
+    console.print(table)
+
+
+@app.command()
+def compare(
+    spec: str = typer.Argument(..., help="Built-in campaign id or path to a campaign TOML file."),
+    laws_text: str = typer.Option("paper,biased", "--laws", help="Comma-separated laws (name or name:key=value:...), or 'all'."),
+    sensor: Optional[str] = typer.Option(None, "--sensor", help="Sensor profile: ideal, camera-good, camera-poor (default: the spec's)."),
+    n: int = typer.Option(10_000, "--n", help="Paired encounters."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the draws (same as losca campaign)."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/compare-<id>-<sensor>)."),
+    as_json: bool = typer.Option(False, "--json", help="Print law -> summary as JSON."),
+) -> None:
+    """Fly every law on the same draws: risk ratio with CI, induced NMACs, time in avoidance, deviation."""
+    from .compare import compare_laws, compare_markdown
+    from .encounters import load_campaign_spec
+    from .jsonio import write_json
+    from .laws import parse_laws
+    from .plots import compare_pareto
+    from .sensors import sensor_profile
+
+    if n < 1:
+        raise LoscaError(f"--n must be an integer >= 1 (got {n})")
+    campaign_spec = load_campaign_spec(spec)
+    chosen = parse_laws(laws_text)
+    sensor_spec = sensor_profile(sensor) if sensor is not None else campaign_spec.avoidance.sensor_spec
+    results = compare_laws(campaign_spec, chosen, sensor_spec, n, seed)
+    folder = out or Path("losca-out") / f"compare-{campaign_spec.id}-{sensor_spec.name}"
+    folder.mkdir(parents=True, exist_ok=True)
+    data = {r.law: r.summary for r in results}
+    write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "laws": data})
+    text = compare_markdown(campaign_spec, sensor_spec.name, n, seed, results)
+    (folder / "compare.md").write_text(text + "\n", encoding="utf-8")
+    compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", folder / "pareto.png")
+    if as_json:
+        _print_json(data)
+        return
+    typer.echo(text)
+    console.print(f"wrote {folder / 'compare.json'}, {folder / 'compare.md'}, {folder / 'pareto.png'}")
+
+
 def main() -> None:
     """Console entry point: run the app, turning losca errors into one line and exit code 2."""
     try:

@@ -22,6 +22,9 @@ from scipy.stats import truncnorm
 from .core import layout as L
 from .core.engine import simulate_kernel
 from .core.kinematics import propagate_arc
+from .errors import ScenarioError
+from .laws import LawChoice, apply_law, make_law
+from .sensors import SensorSpec, apply_sensor, sensor_profile
 from .scenarios import load_document
 from .scenarios.schema import NonNegative, Positive, SimulationSpec, UavSpec, _Spec, validate
 from .sim import base_parameters
@@ -144,12 +147,35 @@ class CampaignSimulation(SimulationSpec):
 
 
 class CampaignAvoidance(_Spec):
-    """LOS-only law; detection switch at the drawn range, released beyond ``release_factor`` times it."""
+    """The law (a name from :data:`losca.laws.LAWS` and its parameters), the sensor, and the switch:
+    on at the first bearing within the drawn detection range (optionally only on a near-constant
+    bearing), latched or released once no bearing has come for ``coast_time`` (the sensor loses the
+    target beyond ``release_factor`` times the detection range)."""
 
-    law: Literal["paper", "paper-mirrored"] = "paper"
-    k: Positive = 1.1
+    law: str = "paper"
+    params: dict[str, Union[float, str]] = {}
+    sensor: Union[str, SensorSpec] = "ideal"
     latched: bool = True
     release_factor: float = Field(default=1.0, ge=1.0, allow_inf_nan=False)
+    coast_time: NonNegative = 1.0
+    threat_rate: NonNegative = 0.0
+
+    @model_validator(mode="after")
+    def _known(self) -> CampaignAvoidance:
+        try:
+            make_law(self.law, **self.params)
+            sensor_profile(self.sensor)
+        except ScenarioError as exc:
+            raise ValueError(f"avoidance: {exc}") from None
+        return self
+
+    @property
+    def law_choice(self) -> LawChoice:
+        return make_law(self.law, **self.params)
+
+    @property
+    def sensor_spec(self) -> SensorSpec:
+        return sensor_profile(self.sensor)
 
 
 class Bins(_Spec):
@@ -306,8 +332,7 @@ _COL = {name: k for k, name in enumerate(L.RECORD_COLUMNS)}
 
 
 def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
-    """UAV state (x, y, psi), speed and path length flown on its unavoided nominal task at ``times``,
-    shape (n, 5).
+    """UAV state (x, y, psi) and speed on its unavoided nominal task at ``times``, shape (n, 4).
 
     Flown once by the kernel; each time is reached from the preceding sample by the exact hold."""
     record, dt = _nominal_record(spec)
@@ -318,20 +343,27 @@ def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
     arcs = np.vectorize(propagate_arc, otypes=[float, float, float])(
         rows[:, _COL["x_r"]], rows[:, _COL["y_r"]], rows[:, _COL["psi_r"]], speed, rows[:, _COL["omega_r"]], rest
     )
-    flown = np.concatenate([[0.0], np.cumsum(record[:-1, _COL["v_r"]] * dt)])
-    return np.column_stack([*arcs, speed, flown[i] + speed * rest])
+    return np.column_stack([*arcs, speed])
 
 
-def lower(spec: CampaignSpec, draws: EncounterDraws, avoidance: bool) -> EncounterBatch:
-    """Kernel arrays for ``draws`` flown with (``avoidance=True``) or without avoidance."""
+def lower(
+    spec: CampaignSpec, draws: EncounterDraws, avoidance: bool, law: LawChoice | None = None, sensor: SensorSpec | None = None
+) -> EncounterBatch:
+    """Kernel arrays for ``draws`` flown with (``avoidance=True``) or without avoidance; ``law`` and
+    ``sensor`` override the spec's."""
     n = draws.index.shape[0]
-    base = base_parameters(spec.uav, spec.simulation.control_rate, spec.avoidance.law if avoidance else None, spec.avoidance.k)
-    p = np.tile(base, (n, 1))
+    p = np.tile(base_parameters(spec.uav, spec.simulation.control_rate, None, 0.0), (n, 1))
     if avoidance:
+        avo = spec.avoidance
+        apply_law(p, law or avo.law_choice)
+        apply_sensor(p, sensor or avo.sensor_spec, avo.coast_time)
+        p[:, L.P_THREAT_RATE] = avo.threat_rate
         p[:, L.P_SWITCH] = L.SWITCH_DETECTION
         p[:, L.P_R_ACQ] = draws.detection_range
-        p[:, L.P_R_REL] = draws.detection_range * spec.avoidance.release_factor
-        p[:, L.P_LATCHED] = 1.0 if spec.avoidance.latched else 0.0
+        p[:, L.P_R_REL] = draws.detection_range * avo.release_factor
+        p[:, L.P_LATCHED] = 1.0 if avo.latched else 0.0
+        if (law or avo.law_choice).info.code == L.LAW_NONE:
+            p[:, L.P_SWITCH] = L.SWITCH_NEVER
     behaviour = spec.obstacle
     p[:, L.P_VO] = draws.obstacle_speed
     if behaviour.kind == "pursuer":

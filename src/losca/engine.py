@@ -30,6 +30,7 @@ class BatchSummary:
     duration: np.ndarray
     max_deviation: np.ndarray
     path_length: np.ndarray
+    extra_path_length: np.ndarray
     first_detection: np.ndarray
     steps: np.ndarray
 
@@ -65,6 +66,7 @@ def run_batch(batch: EncounterBatch, threads: int | None = None) -> BatchSummary
         duration=steps * dt,
         max_deviation=summaries[:, L.S_MAX_DEVIATION].copy(),
         path_length=summaries[:, L.S_PATH_LENGTH].copy(),
+        extra_path_length=summaries[:, L.S_EXTRA_PATH].copy(),
         first_detection=summaries[:, L.S_FIRST_ON].copy(),
         steps=steps.astype(np.int64),
     )

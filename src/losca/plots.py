@@ -234,3 +234,26 @@ def envelope_figure(envelope, path: Path) -> Path:
         ax.set_ylabel("obstacle speed V_o [m/s]")
     fig.suptitle(f"Safety envelope (green: guaranteed / safe), eta(t0) = {envelope.eta0:g} rad for the certificates")
     return _save(fig, path)
+
+
+def compare_pareto(results, title: str, path: Path) -> Path:
+    """Risk ratio against mean maximum deviation, one point per law (full-info hollow)."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for r in results:
+        s = r.summary
+        rr = s["risk_ratio"]
+        if rr is None or not np.isfinite(rr):
+            continue
+        lo, hi = s["risk_ratio_ci"]
+        y = max(rr, 1e-5)
+        ax.errorbar(
+            s["max_deviation_mean"], y, yerr=[[max(y - max(lo, 1e-5), 0)], [max(hi - y, 0)]], fmt="o",
+            mfc="white" if r.full_info else UAV_COLOUR, mec=UAV_COLOUR, color=UAV_COLOUR, capsize=3,
+        )  # fmt: skip
+        ax.annotate(r.law + (" (full-info)" if r.full_info else ""), (s["max_deviation_mean"], y), fontsize=7, xytext=(4, 3), textcoords="offset points")
+    ax.set_yscale("log")
+    ax.set_xlabel("mean maximum cross-track deviation [m]")
+    ax.set_ylabel("risk ratio (zero drawn at 1e-5)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -42,6 +42,7 @@ from .layout import (
     SEN_R_REL,
     OBSTACLE_STRAIGHT,
     P_COAST,
+    S_EXTRA_PATH,
     S_HOLDS,
     SW_MODE,
     SW_T_OFF,
@@ -320,7 +321,7 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
 
 
 @njit(cache=True)
-def _record_row(out, i, t, x, u, switch_on):
+def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
     lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
     out[i, 0] = t
     out[i, 1] = x[X_XR]
@@ -342,6 +343,8 @@ def _record_row(out, i, t, x, u, switch_on):
     out[i, 17] = u[U_OMEGA_R]
     out[i, 18] = u[U_OMEGA_O]
     out[i, 19] = switch_on
+    out[i, 20] = bearing
+    out[i, 21] = stamp if stamp > -math.inf else math.nan
 
 
 @njit(cache=True)
@@ -440,7 +443,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
                 else:
                     gimbal = slew(gimbal, azimuth, sen, dt)
                     if t >= next_frame:
-                        next_frame = t + frame_dt
+                        next_frame = max(next_frame + frame_dt, t - frame_dt) if frame_dt > 0.0 else t
                         rng, bad, measured = frame(rng, bad, lam, x[X_PSIR], gimbal, sen)
                         if measured == measured and queue_len < depth:
                             slot = (queue_head + queue_len) % depth
@@ -462,7 +465,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
         if dev > max_dev:
             max_dev = dev
         if keep:
-            _record_row(record, i, t, x, u, on)
+            _record_row(record, i, t, x, u, on, bearing, stamp)
         if i == n_steps:
             break
         if on != 0.0:
@@ -485,7 +488,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
             if keep:
                 for k in range(1, span):
                     mid, _ = hold_step(start, start_dirs, u, uav, k * dt)
-                    _record_row(record, i + k, (i + k) * dt, mid, u, on)
+                    _record_row(record, i + k, (i + k) * dt, mid, u, on, bearing, stamp)
         else:
             holds += 1
         x, dirs = hold_step(x, dirs, u, uav, span * dt)
@@ -512,7 +515,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
                 t_end = flown * dt
                 rate = scheduled_rate(t_end, schedule_t, schedule_w) if scheduled else 0.0
                 omega_end, _ = avoidance_command(t_end, x, on, law, law_state, uav, obstacle, rate, full_info)
-                _record_row(record, flown, t_end, x, commands(t_end, x, omega_end, uav, obstacle, rate), on)
+                _record_row(record, flown, t_end, x, commands(t_end, x, omega_end, uav, obstacle, rate), on, bearing, stamp)
                 record[flown + 1 :, :] = np.nan
             break
         ax = bx
@@ -526,6 +529,10 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
     summary[S_PATH_LENGTH] = path
     summary[S_FIRST_ON] = first_on
     summary[S_HOLDS] = holds
+    if path_radius == 0.0:
+        summary[S_EXTRA_PATH] = path - ((x[X_XR] - x0[X_XR]) * path_ux + (x[X_YR] - x0[X_YR]) * path_uy)
+    else:
+        summary[S_EXTRA_PATH] = math.nan
     out = np.empty(len(x0))
     for k in range(len(x0)):
         out[k] = x[k]

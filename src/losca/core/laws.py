@@ -119,7 +119,7 @@ def los_command(t, psi_r, switch_on, state, law):
     nothing else. The bearing is dead-reckoned from the last measurement with the filtered rate for at
     most LAW_COAST_TIME; past that, or before any bearing, the command is 0 (hold heading). The side
     is chosen when the switch turns on (fixed, shortest turn, or pass-behind from the sign of the
-    filtered bearing rate) and kept until it turns off.
+    filtered bearing rate, which waits for a second bearing) and kept until it turns off.
     """
     if switch_on == 0.0:
         return 0.0, (state[LS_SIDE], 0.0, state[LS_STAMP], state[LS_BEARING], state[LS_RATE], state[LS_COUNT])
@@ -132,9 +132,11 @@ def los_command(t, psi_r, switch_on, state, law):
     side = state[LS_SIDE]
     if state[LS_ACTIVE] == 0.0:
         policy = int(law[LAW_SIDE_POLICY])
-        if policy == SIDE_PASS_BEHIND and state[LS_COUNT] >= 2.0:
+        if policy == SIDE_PASS_BEHIND:
+            if state[LS_COUNT] < 2.0:
+                return 0.0, state  # wait for a second bearing: the side needs the bearing rate
             side = 1.0 if rate >= 0.0 else -1.0
-        elif policy == SIDE_SHORTEST or policy == SIDE_PASS_BEHIND:
+        elif policy == SIDE_SHORTEST:
             left = abs(wrap_angle(psi_r - (lam - HALF_PI)) + beta)
             right = abs(wrap_angle(psi_r - (lam + HALF_PI)) - beta)
             side = 1.0 if left <= right else -1.0

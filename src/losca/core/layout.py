@@ -186,6 +186,8 @@ RECORD_COLUMNS = (
     "omega_r",
     "omega_o",
     "switch",
+    "bearing",
+    "bearing_stamp",
 )
 NR = len(RECORD_COLUMNS)
 
@@ -198,4 +200,5 @@ S_MAX_DEVIATION = 4  # maximum cross-track deviation from the nominal path, at t
 S_PATH_LENGTH = 5  # UAV path length flown [m]
 S_FIRST_ON = 6  # time the avoidance first switched on [s] (inf: never)
 S_HOLDS = 7  # holds integrated one by one (S_STEPS less the holds covered by coasting)
-NS = 8
+S_EXTRA_PATH = 8  # path length flown less the progress along a straight nominal path [m] (NaN: curved)
+NS = 9

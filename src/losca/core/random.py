@@ -22,7 +22,7 @@ _UNIT = 1.0 / 9007199254740992.0  # 2**-53
 @njit(cache=True)
 def next_uniform(state):
     """(new state, uniform draw in [0, 1))."""
-    state = state + _GOLDEN
+    state = np.uint64(state) + _GOLDEN
     z = state
     z = (z ^ (z >> _S30)) * _MIX1
     z = (z ^ (z >> _S27)) * _MIX2

@@ -1,0 +1,96 @@
+"""``losca compare``: every law flown on the same draws, against the same unavoided arm.
+
+Draws come shard by shard from ``SeedSequence(seed, spawn_key=(j,))`` exactly as in a campaign, so the
+paper law's row equals ``losca campaign`` for the same spec, seed and N. Memory is bounded by the shard.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .campaign import BOOTSTRAP_KEY
+from .encounters import CampaignSpec, draw_encounters, lower
+from .engine import run_batch
+from .errors import ParameterError
+from .laws import LawChoice
+from .metrics import ContributionCounts, risk_estimate
+from .sensors import SensorSpec
+
+__all__ = ["LawResult", "compare_laws"]
+
+
+@dataclass
+class _Sums:
+    counts: ContributionCounts = field(default_factory=ContributionCounts)
+    time_in_avoidance: float = 0.0
+    max_deviation: float = 0.0
+    extra_path: float = 0.0
+    weight: float = 0.0
+
+
+@dataclass(frozen=True)
+class LawResult:
+    law: str
+    full_info: bool
+    summary: dict
+
+
+def compare_laws(
+    spec: CampaignSpec, laws: list[LawChoice], sensor: SensorSpec | None, n: int, seed: int, threads: int | None = None
+) -> list[LawResult]:
+    """Fly ``laws`` on ``n`` paired encounters of ``spec`` (``sensor`` overrides the spec's)."""
+    if n < 1:
+        raise ParameterError(f"n must be an integer >= 1 (got {n})")
+    sums = {law.label: _Sums() for law in laws}
+    if len(sums) != len(laws):
+        raise ParameterError("--laws names the same law twice")
+    size = spec.shard_size
+    for j in range((n + size - 1) // size):
+        count = min(size, n - j * size)
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(j,)))
+        draws = draw_encounters(spec, rng, j * size, count)
+        without = run_batch(lower(spec, draws, False), threads).min_distance < spec.nmac_distance
+        for law in laws:
+            result = run_batch(lower(spec, draws, True, law, sensor), threads)
+            s = sums[law.label]
+            w = draws.weight
+            s.counts.add(result.min_distance < spec.nmac_distance, without, w)
+            s.time_in_avoidance += float(w @ result.time_in_avoidance)
+            s.max_deviation += float(w @ result.max_deviation)
+            s.extra_path += float(w @ result.extra_path_length)
+            s.weight += float(w.sum())
+    out = []
+    for k, law in enumerate(laws):
+        s = sums[law.label]
+        risk = risk_estimate(s.counts, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(BOOTSTRAP_KEY, 3, k))))
+        summary = {
+            **risk.to_dict(),
+            "full_info": law.info.full_info,
+            "params": law.params,
+            "time_in_avoidance_mean": s.time_in_avoidance / s.weight,
+            "max_deviation_mean": s.max_deviation / s.weight,
+            "extra_path_length_mean": s.extra_path / s.weight,
+        }
+        out.append(LawResult(law.label, law.info.full_info, summary))
+    return out
+
+
+def compare_markdown(spec: CampaignSpec, sensor_name: str, n: int, seed: int, results: list[LawResult]) -> str:
+    def f(v, digits=4):
+        return "n/a" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{digits}g}"
+
+    lines = [
+        f"# {spec.id}, sensor {sensor_name}, {n} paired encounters, seed {seed}",
+        "",
+        "| law | kind | risk ratio | 95% CI | induced NMACs | mean time in avoidance [s] | mean max deviation [m] | mean extra path [m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        s = r.summary
+        lines.append(
+            f"| {r.law} | {'full-info' if r.full_info else 'LOS-only'} | {f(s['risk_ratio'])} | [{f(s['risk_ratio_ci'][0])}, {f(s['risk_ratio_ci'][1])}] "
+            f"| {f(s['induced_nmac'])} | {f(s['time_in_avoidance_mean'])} | {f(s['max_deviation_mean'])} | {f(s['extra_path_length_mean'])} |"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,100 @@
+"""Bearing-sensor specs and built-in profiles; the camera model (re-exported from the kernels).
+
+A sensor never outputs range: it reports bearings (inertial LOS angles) with a time stamp, or nothing.
+The pieces compose; each is optional (defaults: the ideal sensor, exact and omnidirectional at every
+control step):
+
+- binary detection: acquire within the acquire range, lose beyond the release range (the switch's);
+- a camera on a gimbal: field of view, pan limit, slew rate; acquisition within the field of regard;
+- Gaussian bearing noise and bias (on the camera azimuth), quantisation to whole pixels;
+- frame rate (bearings held between frames), latency (delivered late, stamped at capture);
+- dropouts: a two-state chain with a stationary dropped fraction and a mean burst length.
+
+Coast policy (in the laws): a missing bearing never becomes a NaN command. The law dead-reckons the
+last bearing with its filtered rate for at most ``coast_time`` past the sensor's own frame period and
+latency, then commands omega_ca = 0 (hold heading) until a bearing returns.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from .core import layout as L
+from .core.sensors import bearing_from_pixel, pixel_from_azimuth
+from .errors import ScenarioError
+from .scenarios.schema import NonNegative, Positive, _Spec
+
+__all__ = ["PROFILES", "SensorSpec", "apply_sensor", "bearing_from_pixel", "pixel_from_azimuth", "sensor_profile"]
+
+
+class SensorSpec(_Spec):
+    """A bearing sensor (angles in degrees here, SI inside)."""
+
+    name: str = "custom"
+    noise_deg: NonNegative = 0.0
+    bias_deg: float = 0.0
+    image_width_px: int | None = Field(default=None, ge=2)
+    half_fov_deg: float = Field(default=180.0, gt=0.0, le=180.0)
+    pan_limit_deg: float = Field(default=180.0, ge=0.0, le=180.0)
+    slew_rate_deg_s: Positive | None = None
+    frame_rate_hz: Positive | None = None
+    latency_s: NonNegative = 0.0
+    dropout: float = Field(default=0.0, ge=0.0, lt=1.0)
+    burst_length: float = Field(default=1.0, ge=1.0)
+
+    @model_validator(mode="after")
+    def _pixels(self) -> SensorSpec:
+        if self.image_width_px is not None and self.half_fov_deg >= 90.0:
+            raise ValueError(f"sensor.image_width_px needs sensor.half_fov_deg < 90 (got {self.half_fov_deg:g})")
+        return self
+
+    @property
+    def focal_px(self) -> float:
+        """Pinhole focal length [px], 0 without quantisation."""
+        if self.image_width_px is None:
+            return 0.0
+        return (self.image_width_px / 2.0) / math.tan(math.radians(self.half_fov_deg))
+
+    @property
+    def delay(self) -> float:
+        """Oldest age of a bearing in normal operation: a frame period plus the latency [s]."""
+        return (0.0 if self.frame_rate_hz is None else 1.0 / self.frame_rate_hz) + self.latency_s
+
+
+PROFILES = {
+    "ideal": SensorSpec(name="ideal"),
+    "camera-good": SensorSpec(
+        name="camera-good", noise_deg=0.5, image_width_px=1920, half_fov_deg=30.0, slew_rate_deg_s=90.0,
+        frame_rate_hz=30.0, latency_s=0.05, dropout=0.02,
+    ),
+    "camera-poor": SensorSpec(
+        name="camera-poor", noise_deg=2.0, image_width_px=640, half_fov_deg=60.0, pan_limit_deg=0.0,
+        frame_rate_hz=10.0, latency_s=0.2, dropout=0.15, burst_length=3.0,
+    ),
+}  # fmt: skip
+
+
+def sensor_profile(name: str | SensorSpec) -> SensorSpec:
+    if isinstance(name, SensorSpec):
+        return name
+    if name not in PROFILES:
+        raise ScenarioError(f"unknown sensor profile {name!r}: choose one of {', '.join(PROFILES)}")
+    return PROFILES[name]
+
+
+def apply_sensor(p: np.ndarray, sensor: SensorSpec, coast_time: float) -> None:
+    """Write ``sensor`` into the parameter rows ``p`` (1-D or 2-D), with the law's coast allowance."""
+    p[..., L.P_NOISE] = math.radians(sensor.noise_deg)
+    p[..., L.P_SENSOR_BIAS] = math.radians(sensor.bias_deg)
+    p[..., L.P_FOCAL_PX] = sensor.focal_px
+    p[..., L.P_HALF_FOV] = math.radians(sensor.half_fov_deg)
+    p[..., L.P_PAN_LIMIT] = math.radians(sensor.pan_limit_deg)
+    p[..., L.P_SLEW_RATE] = math.inf if sensor.slew_rate_deg_s is None else math.radians(sensor.slew_rate_deg_s)
+    p[..., L.P_FRAME_DT] = 0.0 if sensor.frame_rate_hz is None else 1.0 / sensor.frame_rate_hz
+    p[..., L.P_LATENCY] = sensor.latency_s
+    p[..., L.P_DROPOUT] = sensor.dropout
+    p[..., L.P_BURST] = sensor.burst_length
+    p[..., L.P_COAST_TIME] = coast_time + sensor.delay

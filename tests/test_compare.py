@@ -1,0 +1,128 @@
+"""The law family on hand-checkable geometries, full-info baselines, and `losca compare`."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from losca import ScenarioError
+from losca.compare import compare_laws
+from losca.core import layout as L
+from losca.core.baselines import full_info_command
+from losca.core.laws import initial_law_state, law_params, los_command, observe
+from losca.encounters import load_campaign_spec
+from losca.laws import LAWS, apply_law, make_law, parse_law, parse_laws
+
+
+def _command(name, psi, bearings, **params):
+    """Feed bearings (one per 0.1 s) to a law switched on at the last one; return omega_ca."""
+    p = np.zeros(L.NP)
+    apply_law(p, make_law(name, **params))
+    p[L.P_COAST_TIME] = 1.0
+    law = law_params(p)
+    state = initial_law_state(law)
+    for i, b in enumerate(bearings):
+        state = observe(b, 0.1 * i, state, law)
+    return los_command(0.1 * (len(bearings) - 1), psi, 1.0, state, law)
+
+
+def test_paper_law_keeps_the_obstacle_on_the_left():
+    omega, state = _command("paper", 0.2, [math.pi / 2])
+    assert omega == pytest.approx(-1.1 * 0.2) and state[L.LS_SIDE] == 1.0
+
+
+def test_mirrored_fixed_keeps_it_on_the_right():
+    omega, state = _command("mirrored", 0.1, [-math.pi / 2], policy="fixed")
+    assert omega == pytest.approx(-1.1 * 0.1) and state[L.LS_SIDE] == -1.0
+
+
+def test_shortest_turn_side():
+    # Obstacle 30 deg right of the nose: keeping it on the right (eta' = -60 deg, a 60 deg left turn)
+    # beats keeping it on the left (eta = 120 deg).
+    omega, state = _command("mirrored", 0.0, [-math.radians(30)], policy="shortest")
+    assert state[L.LS_SIDE] == -1.0 and omega == pytest.approx(1.1 * math.radians(60))
+
+
+def test_pass_behind_side_from_the_bearing_rate():
+    _, drifting_left = _command("mirrored", 0.0, [0.10, 0.11, 0.12], policy="pass-behind")
+    _, drifting_right = _command("mirrored", 0.0, [0.10, 0.09, 0.08], policy="pass-behind")
+    assert drifting_left[L.LS_SIDE] == 1.0 and drifting_right[L.LS_SIDE] == -1.0
+    assert drifting_left[L.LS_RATE] == pytest.approx(0.1, rel=1e-9)
+
+
+def test_biased_law_equilibrium_opens_the_range():
+    beta = 0.4
+    # eta = -beta is the equilibrium: no command, and a static obstacle's range grows at V sin(beta).
+    psi = math.pi / 2 - beta - math.pi / 2
+    omega, _ = _command("biased", psi, [math.pi / 2], beta=beta)
+    assert omega == pytest.approx(0.0, abs=1e-12)
+    eta = psi - (math.pi / 2 - math.pi / 2)
+    assert -23.0 * math.sin(eta) == pytest.approx(23.0 * math.sin(beta))
+
+
+def test_adaptive_law_raises_the_bias_on_a_constant_bearing():
+    steady, _ = _command("adaptive", 0.0, [math.pi / 2] * 3, beta=0.3, gain=2.0, rate=0.01)
+    drifting, _ = _command("adaptive", 0.0, [math.pi / 2, math.pi / 2 + 0.01, math.pi / 2 + 0.02], beta=0.3, gain=2.0, rate=0.01)
+    assert steady == pytest.approx(-1.1 * 0.3 * 3.0)
+    assert abs(drifting) < abs(steady)
+
+
+def test_coast_policy_dead_reckons_then_holds_heading():
+    p = np.zeros(L.NP)
+    apply_law(p, make_law("paper"))
+    p[L.P_COAST_TIME] = 1.0
+    law = law_params(p)
+    state = initial_law_state(law)
+    for i, b in enumerate((1.0, 1.01)):
+        state = observe(b, 0.1 * i, state, law)
+    soon, _ = los_command(0.6, 1.0 - math.pi / 2 + 0.06, 1.0, state, law)  # bearing dead-reckoned to 1.06
+    late, _ = los_command(1.2, 0.0, 1.0, state, law)
+    assert soon == pytest.approx(0.0, abs=1e-9) and late == 0.0
+
+
+def test_full_info_baselines_on_a_head_on_collision():
+    for code in (L.LAW_VELOCITY_OBSTACLE, L.LAW_MVP):
+        omega = full_info_command(code, 1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2)
+        assert omega != 0.0 and abs(omega) <= 0.2
+        assert full_info_command(code, 1000.0, 500.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # no conflict
+        assert full_info_command(code, -1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # already past
+
+
+def test_registry_and_parsing():
+    assert {n for n, i in LAWS.items() if i.full_info} == {"none", "velocity-obstacle", "mvp"}
+    assert parse_law("biased:beta=0.4:policy=shortest").params["beta"] == 0.4
+    assert [law.name for law in parse_laws("all")] == list(LAWS)
+    with pytest.raises(ScenarioError, match=r"law biased.beta must lie in \[0, 1.5\] rad \(got 9.0\)"):
+        parse_law("biased:beta=9")
+    with pytest.raises(ScenarioError, match="has no parameter 'gamma'"):
+        parse_law("paper:gamma=1")
+    with pytest.raises(ScenarioError, match="unknown law 'pn'"):
+        parse_law("pn")
+
+
+def test_biased_law_beats_the_paper_risk_ratio_fourfold():
+    spec = load_campaign_spec("straight-line-v1")
+    paper, biased = compare_laws(spec, [make_law("paper"), make_law("biased")], None, 3000, 11)
+    assert paper.summary["risk_ratio"] > 0.02
+    assert biased.summary["risk_ratio"] <= 0.25 * paper.summary["risk_ratio"]
+
+
+def test_compare_cli_json(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "paper,mvp", "--sensor", "camera-good",
+         "--n", "300", "--out", "c", "--json"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert set(data) == {"paper", "mvp"}
+    for law, full in (("paper", False), ("mvp", True)):
+        assert {"risk_ratio", "risk_ratio_ci", "full_info"} <= set(data[law]) and data[law]["full_info"] is full
+    assert (tmp_path / "c" / "pareto.png").exists() and (tmp_path / "c" / "compare.md").exists()
+    laws = subprocess.run([sys.executable, "-m", "losca", "laws", "--json"], capture_output=True, text=True)
+    assert json.loads(laws.stdout)["biased"]["params"]["beta"]["default"] == 0.5
+    bad = subprocess.run([sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "pn"], capture_output=True, text=True, cwd=tmp_path)
+    assert bad.returncode == 2 and "unknown law 'pn'" in bad.stderr
