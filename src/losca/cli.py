@@ -398,6 +398,75 @@ def compare(
     console.print(f"wrote {folder / 'compare.json'}, {folder / 'compare.md'}, {folder / 'pareto.png'}")
 
 
+@app.command()
+def sixdof(
+    scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
+    aircraft: str = typer.Option("J3Cub", "--aircraft", help="JSBSim aircraft shipped in the wheel: J3Cub, c172p, c172x."),
+    obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/sixdof-<id>)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
+) -> None:
+    """Fly a scenario in 6-DOF (JSBSim, inner-loop autopilot) and kinematically, side by side."""
+    from .jsonio import write_json
+    from .plots import sixdof_overlay
+    from .scenarios import load_scenario
+    from .sim import build_problem, simulate
+    from .sixdof import fly_sixdof, steady_turn_error
+
+    spec = load_scenario(scenario)
+    problem = build_problem(spec, obstacle_speed=obstacle_speed)
+    six = fly_sixdof(problem, aircraft)
+    kin = simulate(spec, obstacle_speed=obstacle_speed)
+    speed = spec.uav.speed if spec.uav.task.kind == "straight" else spec.uav.task.speed
+    summary = {
+        "scenario": spec.id,
+        "aircraft": aircraft,
+        "obstacle_speed": kin.obstacle_speed,
+        "min_distance_sixdof": six.min_distance,
+        "time_of_min_distance_sixdof": six.time_of_min_distance,
+        "min_distance_kinematic": kin.min_distance,
+        "time_of_min_distance_kinematic": kin.time_of_min_distance,
+        "turn_rate_tracking_error": steady_turn_error(aircraft, speed, 0.1),
+        "max_bank_deg": float(abs(six.data["bank"]).max() * 57.29577951308232),
+    }
+    folder = out or Path("losca-out") / f"sixdof-{spec.id}"
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json(folder / "summary.json", summary)
+    figure = sixdof_overlay(kin, six, spec.safety_distance, folder / "sixdof.png")
+    if as_json:
+        _print_json(summary)
+        return
+    table = Table("quantity", "value", title=f"{spec.id}: 6-DOF ({aircraft}) against kinematic")
+    for key, value in summary.items():
+        table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    console.print(table)
+    console.print(f"wrote {folder / 'summary.json'}, {figure}")
+
+
+@app.command("sixdof-campaign")
+def sixdof_campaign_command(
+    spec: str = typer.Argument("straight-line-v1", help="Built-in campaign id or path to a campaign TOML file."),
+    n: int = typer.Option(100, "--n", help="Encounters (the first N of the campaign's first shard)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the draws (same as losca campaign)."),
+    workers: int = typer.Option(2, "--workers", help="Worker processes (each builds its own JSBSim)."),
+    aircraft: str = typer.Option("J3Cub", "--aircraft", help="JSBSim aircraft."),
+    as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
+) -> None:
+    """6-DOF against kinematic on the same campaign draws: NMAC rate and minimum-distance shift."""
+    from .encounters import load_campaign_spec
+    from .sixdof import sixdof_campaign
+
+    result = sixdof_campaign(load_campaign_spec(spec), n, seed, workers, aircraft)
+    if as_json:
+        _print_json(result)
+        return
+    table = Table("quantity", "value", title=f"{result['spec']}: 6-DOF ({aircraft}) against kinematic, {n} encounters")
+    for key, value in result.items():
+        if key not in ("min_distance_sixdof", "min_distance_kinematic"):
+            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    console.print(table)
+
+
 def main() -> None:
     """Console entry point: run the app, turning losca errors into one line and exit code 2."""
     try:

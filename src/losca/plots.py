@@ -257,3 +257,40 @@ def compare_pareto(results, title: str, path: Path) -> Path:
     ax.set_title(title)
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def sixdof_overlay(kinematic, sixdof, safety_distance: float, path: Path) -> Path:
+    """6-DOF against kinematic: paths, distance, bank angle, achieved against commanded turn rate."""
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    k, s = kinematic.data, sixdof.data
+    ax = axes[0, 0]
+    ax.plot(k["x_r"], k["y_r"], color=UAV_COLOUR, ls="--", label="UAV, kinematic")
+    ax.plot(s["x_r"], s["y_r"], color=UAV_COLOUR, label="UAV, 6-DOF")
+    ax.plot(s["x_o"], s["y_o"], color=OBSTACLE_COLOUR, label="obstacle")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7)
+    ax.set_title("paths")
+    ax = axes[0, 1]
+    ax.plot(k["t"], k["d"], color=UAV_COLOUR, ls="--", label=f"kinematic (min {kinematic.min_distance:.1f} m)")
+    ax.plot(s["t"], s["d"], color=UAV_COLOUR, label=f"6-DOF (min {sixdof.min_distance:.1f} m)")
+    ax.axhline(safety_distance, color=OBSTACLE_COLOUR, lw=1, label="$d_{sf}$")
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("d [m]")
+    ax.legend(fontsize=7)
+    ax.set_title("distance")
+    ax = axes[1, 0]
+    ax.plot(s["t"], np.degrees(s["bank"]), color=UAV_COLOUR)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("bank angle [deg] (right wing down +)")
+    ax.set_title("6-DOF bank angle")
+    ax = axes[1, 1]
+    ax.plot(s["t"], s["omega_cmd"], color=OBSTACLE_COLOUR, lw=0.9, label="commanded")
+    ax.plot(s["t"], s["omega"], color=UAV_COLOUR, label="achieved (6-DOF)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("turn rate [rad/s]")
+    ax.legend(fontsize=7)
+    ax.set_title("turn rate")
+    return _save(fig, path)

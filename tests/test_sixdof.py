@@ -1,0 +1,61 @@
+"""6-DOF validation on JSBSim (the [sixdof] extra): tracking, side-by-side distance, no files left."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+jsbsim = pytest.importorskip("jsbsim")
+
+from losca import load_scenario  # noqa: E402
+from losca.sim import build_problem, simulate  # noqa: E402
+from losca.sixdof import JSBSimAircraft, fly_sixdof, steady_turn_error  # noqa: E402
+
+
+def test_steady_turn_rate_tracking_within_5_percent(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for rate in (0.05, 0.2, -0.1):
+        assert steady_turn_error("J3Cub", 23.0, rate, settle=20.0, measure=10.0) < 0.05
+    assert os.listdir(tmp_path) == []  # JSBSim left no output files behind
+
+
+def test_level_flight_holds_altitude_and_speed():
+    craft = JSBSimAircraft("J3Cub", 100.0, -50.0, 0.7, 23.0)
+    x0, y0, psi0, v0 = craft.state()
+    assert (x0, y0) == (pytest.approx(100.0, abs=0.5), pytest.approx(-50.0, abs=0.5))
+    assert psi0 == pytest.approx(0.7, abs=1e-3) and v0 == pytest.approx(23.0, abs=0.3)
+    craft.step(0.0, 23.0, 20.0)
+    x, y, psi, v = craft.state()
+    assert math.hypot(x - x0, y - y0) == pytest.approx(20.0 * 23.0, rel=0.03)
+    assert abs(craft.fdm["position/h-sl-ft"] * 0.3048 - 300.0) < 3.0 and v == pytest.approx(23.0, abs=0.5)
+
+
+def test_sixdof_smoke_on_a_short_horizon(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    scenario = load_scenario("paper-scenario-1-v1")
+    short = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"horizon": 60.0})})
+    result = fly_sixdof(build_problem(short, obstacle_speed=18.0))
+    assert len(result.data["t"]) == 6001 and result.avoidance_intervals == [(33.0, 60.0)]
+    assert np.abs(result.data["omega_cmd"]).max() <= 0.2 + 1e-12
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
+    """Stated tolerance: 10 % of the kinematic minimum distance (measured 242.5 m against 226.1 m)."""
+    scenario = load_scenario("paper-scenario-1-v1")
+    six = fly_sixdof(build_problem(scenario, obstacle_speed=18.0))
+    kin = simulate(scenario, obstacle_speed=18.0)
+    assert six.min_distance == pytest.approx(kin.min_distance, rel=0.10)
+    assert six.time_of_min_distance == pytest.approx(kin.time_of_min_distance, abs=5.0)
+
+
+@pytest.mark.slow
+def test_sixdof_campaign_runs_on_the_campaign_draws():
+    from losca.encounters import load_campaign_spec
+    from losca.sixdof import sixdof_campaign
+
+    result = sixdof_campaign(load_campaign_spec("straight-line-v1"), 6, seed=1, workers=2)
+    assert result["encounters"] == 6 and len(result["min_distance_sixdof"]) == 6
+    assert 0.0 <= result["nmac_rate_sixdof"] <= 1.0
