@@ -101,7 +101,7 @@ def _same_shards(a, b):
 def test_one_worker_equals_two(tmp_path):
     plan = plan_campaign(_small(), 700, 5)
     r1 = run_campaign(plan, tmp_path / "w1", workers=1)
-    r2 = run_campaign(plan, tmp_path / "w2", workers=2)
+    run_campaign(plan, tmp_path / "w2", workers=2)
     assert (tmp_path / "w1" / "summary.json").read_bytes() == (tmp_path / "w2" / "summary.json").read_bytes()
     _same_shards(_read_all(tmp_path / "w1", plan), _read_all(tmp_path / "w2", plan))
     assert r1.summary["encounters"] == 700 and r1.computed_shards == 3

@@ -28,6 +28,15 @@ def _print_json(obj) -> None:
     typer.echo(dumps(obj))
 
 
+def _print_mapping(title: str, mapping: dict, skip: tuple[str, ...] = ()) -> None:
+    """A two-column table of a flat result mapping (floats to four significant digits)."""
+    table = Table("quantity", "value", title=title)
+    for key, value in mapping.items():
+        if key not in skip:
+            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
+    console.print(table)
+
+
 @app.command()
 def scenarios() -> None:
     """List the built-in scenarios."""
@@ -293,11 +302,7 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
     if as_json:
         _print_json(figures)
         return
-    table = Table("figure", "value", title=f"losca bench ({figures['spec']}, {figures['threads']} threads)")
-    for key, value in figures.items():
-        if key not in ("spec", "threads"):
-            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
-    console.print(table)
+    _print_mapping(f"losca bench ({figures['spec']}, {figures['threads']} threads)", figures, ("spec", "threads"))
 
 
 @app.command()
@@ -436,10 +441,7 @@ def sixdof(
     if as_json:
         _print_json(summary)
         return
-    table = Table("quantity", "value", title=f"{spec.id}: 6-DOF ({aircraft}) against kinematic")
-    for key, value in summary.items():
-        table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
-    console.print(table)
+    _print_mapping(f"{spec.id}: 6-DOF ({aircraft}) against kinematic", summary)
     console.print(f"wrote {folder / 'summary.json'}, {figure}")
 
 
@@ -460,11 +462,9 @@ def sixdof_campaign_command(
     if as_json:
         _print_json(result)
         return
-    table = Table("quantity", "value", title=f"{result['spec']}: 6-DOF ({aircraft}) against kinematic, {n} encounters")
-    for key, value in result.items():
-        if key not in ("min_distance_sixdof", "min_distance_kinematic"):
-            table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
-    console.print(table)
+    _print_mapping(
+        f"{result['spec']}: 6-DOF ({aircraft}) against kinematic, {n} encounters", result, ("min_distance_sixdof", "min_distance_kinematic")
+    )
 
 
 def main() -> None:
