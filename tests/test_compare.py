@@ -123,6 +123,6 @@ def test_compare_cli_json(tmp_path):
         assert {"risk_ratio", "risk_ratio_ci", "full_info"} <= set(data[law]) and data[law]["full_info"] is full
     assert (tmp_path / "c" / "pareto.png").exists() and (tmp_path / "c" / "compare.md").exists()
     laws = subprocess.run([sys.executable, "-m", "losca", "laws", "--json"], capture_output=True, text=True)
-    assert json.loads(laws.stdout)["biased"]["params"]["beta"]["default"] == 0.5
+    assert json.loads(laws.stdout)["biased"]["params"]["beta"]["default"] == 0.7
     bad = subprocess.run([sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "pn"], capture_output=True, text=True, cwd=tmp_path)
     assert bad.returncode == 2 and "unknown law 'pn'" in bad.stderr

@@ -55,7 +55,7 @@ _K = Param(1.1, 1e-6, 100.0, "1/s", "gain k of Eq. (7)")
 _TAU = Param(0.5, 0.0, 60.0, "s", "time constant of the bearing-rate filter")
 _POLICY = Param("fixed", unit="", doc="side at activation: fixed, shortest turn, or pass-behind (sign of lambda_dot)", choices=tuple(POLICIES))
 _SIDE = Param("left", doc="side of the fixed policy (obstacle kept on the left or right)", choices=tuple(SIDES))
-_BETA = Param(0.5, 0.0, 1.5, "rad", "bias beta: eta_s is driven to -s beta, so the range opens (static obstacle)")
+_BETA = Param(0.7, 0.0, 1.5, "rad", "bias beta: eta_s is driven to -s beta, so the range opens (static obstacle)")
 _PROTECT = Param(150.0, 1.0, 1e4, "m", "protected radius")
 _HGAIN = Param(1.0, 1e-3, 100.0, "1/s", "heading-error gain")
 
