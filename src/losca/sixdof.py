@@ -26,14 +26,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core import layout as L
-from .core.engine import U_OMEGA_R, U_VO, U_OMEGA_O, commands, obstacle_params, uav_params
+from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, obstacle_params, scheduled_rate, uav_params
 from .core.geometry import los_angle, wrap_angle
 from .core.kinematics import propagate_arc
 from .core.laws import initial_law_state, law_params, los_command, observe, threat_confirmed
 from .core.sensors import sensor_params, track
 from .core.switching import switch_params, update_switch
 from .errors import LoscaError, ParameterError
-from .sim import Problem
+from .sim import Problem, avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "fly_sixdof", "steady_turn_error"]
 
@@ -215,8 +215,6 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
     on, tracked, gimbal = 0.0, 0.0, 0.0
     bearing, stamp = math.nan, -math.inf
     rows = []
-    from .core.engine import scheduled_rate
-
     for i in range(problem.n_steps + 1):
         t = i * dt
         x[L.X_XR], x[L.X_YR], x[L.X_PSIR], v_true = craft.state()
@@ -234,7 +232,7 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
         rows.append((t, *x[:3], v_true, x[L.X_XO], x[L.X_YO], x[L.X_PSIO], d, u[U_OMEGA_R], craft.turn_rate(), craft.bank(), omega_ca, on))
         if i == problem.n_steps:
             break
-        craft.step(u[U_OMEGA_R], u[0], dt)
+        craft.step(u[U_OMEGA_R], u[U_VR], dt)
         x[L.X_XO], x[L.X_YO], x[L.X_PSIO] = propagate_arc(x[L.X_XO], x[L.X_YO], x[L.X_PSIO], u[U_VO], u[U_OMEGA_O], dt)
         x[L.X_PSIO] = wrap_angle(x[L.X_PSIO])
         if int(p[L.P_TASK]) == L.TASK_VIRTUAL_TARGET:
@@ -243,8 +241,6 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
     table = np.array(rows)
     data = {name: table[:, k] for k, name in enumerate(names)}
     k = int(np.argmin(data["d"]))
-    from .sim import avoidance_intervals
-
     return SixDofResult(data, float(data["d"][k]), float(data["t"][k]), avoidance_intervals(data["t"], data["switch"]))
 
 
