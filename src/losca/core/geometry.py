@@ -13,7 +13,12 @@ def wrap_angle(a):
     """Wrap an angle to (-pi, pi] [rad]."""
     if -math.pi < a <= math.pi:
         return a
-    return a - TWO_PI * math.ceil((a - math.pi) / TWO_PI)
+    w = a - TWO_PI * math.ceil((a - math.pi) / TWO_PI)
+    if w > math.pi:  # rounding can leave the reduced angle a hair outside the interval
+        return w - TWO_PI
+    if w <= -math.pi:
+        return w + TWO_PI
+    return w
 
 
 @njit(cache=True)
