@@ -104,12 +104,12 @@ def test_detection_hysteresis_lives_in_the_sensor():
     omni = (0.0, 0.0, 0.0, math.pi, math.inf, math.pi, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
     tracked, trace = 0.0, []
     for d in (900.0, 600.0, 500.0, 700.0, 800.0, 800.1, 700.0):
-        tracked, _ = track(tracked, 0.0, 0.3, d, omni, 500.0, 800.0)
+        tracked, _ = track(tracked, 0.0, 0.3, d, omni)
         trace.append(tracked)
     assert trace == [0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0]
     narrow = (0.0, 0.0, 0.0, 0.0, math.inf, 0.5, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
-    assert track(0.0, 0.0, 0.6, 100.0, narrow, 500.0, 800.0)[0] == 0.0  # outside the field of regard
-    assert track(1.0, 0.0, 0.6, 100.0, narrow, 500.0, 800.0)[0] == 0.0  # leaves the field of view
+    assert track(0.0, 0.0, 0.6, 100.0, narrow)[0] == 0.0  # outside the field of regard
+    assert track(1.0, 0.0, 0.6, 100.0, narrow)[0] == 0.0  # leaves the field of view
 
 
 def test_detection_switch_follows_the_bearing_stream():

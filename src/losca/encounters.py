@@ -21,6 +21,7 @@ from scipy.stats import truncnorm
 
 from .core import layout as L
 from .core.engine import simulate_kernel
+from .core.geometry import wrap_angle
 from .core.kinematics import propagate_arc
 from .errors import ScenarioError
 from .laws import LawChoice, apply_law, make_law
@@ -261,7 +262,7 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
     e = spec.encounter
     tcpa = e.time_to_cpa.draw(rng, n)
     miss = e.miss_distance.draw(rng, n)
-    heading = np.vectorize(_wrap, otypes=[float])(e.relative_heading.draw(rng, n)) if n else np.empty(0)
+    heading = np.vectorize(wrap_angle, otypes=[float])(e.relative_heading.draw(rng, n)) if n else np.empty(0)
     speed = e.obstacle_speed.draw(rng, n)
     radius = e.detection_range.draw(rng, n)
     behaviour = spec.obstacle
@@ -287,12 +288,6 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
         schedule_w=schedule_w,
         seeds=rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64),
     )
-
-
-def _wrap(a: float) -> float:
-    from .core.geometry import wrap_angle
-
-    return wrap_angle(a)
 
 
 @dataclass(frozen=True, eq=False)
@@ -387,7 +382,7 @@ def lower(
     at_cpa = nominal_states(spec, draws.time_to_cpa)
     psi_r = at_cpa[:, 2]
     v_r = at_cpa[:, 3:4] * np.column_stack([np.cos(psi_r), np.sin(psi_r)])
-    psi_o = np.vectorize(_wrap, otypes=[float])(psi_r + draws.relative_heading) if n else np.empty(0)
+    psi_o = np.vectorize(wrap_angle, otypes=[float])(psi_r + draws.relative_heading) if n else np.empty(0)
     v_o = draws.obstacle_speed[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
     rel = v_o - v_r
     norm = np.hypot(rel[:, 0], rel[:, 1])

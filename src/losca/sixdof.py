@@ -2,9 +2,9 @@
 
 Needs the ``[sixdof]`` extra (PyPI ``jsbsim``; the aircraft shipped in the wheel: J3Cub flies near the
 paper's 23 m/s, c172p/c172x need about 30 m/s and more). The guidance is the kinematic engine's own
-kernels — the switch (:func:`~losca.core.switching.update_switch`), the sensor's detector
-(:func:`~losca.core.sensors.track`, ideal bearings), the law (:func:`~losca.core.laws.observe`,
-:func:`~losca.core.laws.los_command`) and the task/saturation (:func:`~losca.core.engine.commands`) —
+kernels — the sensor's detector (:func:`~losca.core.sensors.track`, ideal bearings), the guidance step
+(:func:`~losca.core.engine.guidance_step`: the law's memory, the switch and the law) and the
+task/saturation (:func:`~losca.core.engine.commands`) —
 fed from the JSBSim state at the control rate; the obstacle and the virtual target stay kinematic
 (exact arcs, :func:`~losca.core.kinematics.propagate_arc`).
 
@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .core import layout as L
-from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, obstacle_params, scheduled_rate, uav_params
+from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, guidance_step, obstacle_params, scheduled_rate, uav_params
 from .core.geometry import los_angle, wrap_angle
 from .core.kinematics import propagate_arc
-from .core.laws import initial_law_state, law_params, los_command, observe, threat_confirmed
-from .core.sensors import sensor_params, track
-from .core.switching import switch_params, update_switch
+from .core.laws import initial_law_state, law_params
+from .core.sensors import is_ideal, sensor_params, track
+from .core.switching import switch_params
 from .errors import LoscaError, ParameterError
 from .sim import Problem, avoidance_intervals
 
@@ -202,12 +202,12 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
     The bearing is ideal (exact while the detector tracks); the obstacle and virtual target are kinematic.
     """
     p, x0 = problem.p, problem.x0
-    if not (p[L.P_NOISE] == 0 and p[L.P_FRAME_DT] == 0 and p[L.P_LATENCY] == 0 and p[L.P_DROPOUT] == 0):
+    uav, law, obstacle, sw, sen = uav_params(p), law_params(p), obstacle_params(p), switch_params(p), sensor_params(p)
+    if not is_ideal(sen):
         raise ParameterError("the 6-DOF run supports the ideal sensor only")
     if int(p[L.P_LAW]) >= L.LAW_FULL_INFO:
         raise ParameterError("the 6-DOF run flies the LOS-only laws only")
     dt = problem.dt
-    uav, law, obstacle, sw, sen = uav_params(p), law_params(p), obstacle_params(p), switch_params(p), sensor_params(p)
     speed = float(p[L.P_VR]) if int(p[L.P_TASK]) == L.TASK_STRAIGHT else float(p[L.P_VT_SPEED])
     craft = JSBSimAircraft(aircraft, x0[L.X_XR], x0[L.X_YR], x0[L.X_PSIR], speed, gains=gains)
     x = list(x0)
@@ -220,15 +220,13 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
         x[L.X_XR], x[L.X_YR], x[L.X_PSIR], v_true = craft.state()
         d = math.hypot(x[L.X_XO] - x[L.X_XR], x[L.X_YO] - x[L.X_YR])
         lam = los_angle(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO])
-        tracked, gimbal = track(tracked, gimbal, wrap_angle(lam - x[L.X_PSIR]), d, sen, sen[L.SEN_R_ACQ], sen[L.SEN_R_REL])
+        tracked, gimbal = track(tracked, gimbal, wrap_angle(lam - x[L.X_PSIR]), d, sen)
         if tracked:
             bearing, stamp = lam, t
-        law_state = observe(bearing, stamp, law_state, law)
-        seen = 1.0 if (t - stamp <= law[L.LAW_COAST_TIME] and threat_confirmed(law_state, law)) else 0.0
-        on = update_switch(t, seen, on, sw)
-        omega_ca, law_state = los_command(t, x[L.X_PSIR], on, law_state, law) if int(law[L.LAW_CODE]) != L.LAW_NONE else (0.0, law_state)
         rate = scheduled_rate(t, problem.schedule_t, problem.schedule_w)
-        u = commands(t, tuple(x), omega_ca, uav, obstacle, rate)
+        state = tuple(x)
+        on, law_state, omega_ca = guidance_step(t, state, bearing, stamp, on, law_state, law, sw, uav, obstacle, rate, (0.0, 0.0))
+        u = commands(t, state, omega_ca, uav, obstacle, rate)
         rows.append((t, *x[:3], v_true, x[L.X_XO], x[L.X_YO], x[L.X_PSIO], d, u[U_OMEGA_R], craft.turn_rate(), craft.bank(), omega_ca, on))
         if i == problem.n_steps:
             break

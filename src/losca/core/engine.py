@@ -39,7 +39,6 @@ from .layout import (
     SEN_FRAME_DT,
     SEN_LATENCY,
     SEN_R_ACQ,
-    SEN_R_REL,
     OBSTACLE_STRAIGHT,
     P_COAST,
     S_EXTRA_PATH,
@@ -236,7 +235,7 @@ def avoidance_command(t, x, switch_on, law, law_state, uav, obstacle, scheduled_
     """omega_ca from the configured law: (omega_ca, new law state).
 
     An LOS-only law sees (t, psi_r) and its own memory of measured bearings only. A full-information
-    baseline (``full_info``: (code, protected radius, heading gain)) reads the TRUE relative state.
+    baseline (``full_info``: (protected radius, heading gain)) reads the TRUE relative state.
     """
     code = int(law[LAW_CODE])
     if code == LAW_NONE:
@@ -247,10 +246,24 @@ def avoidance_command(t, x, switch_on, law, law_state, uav, obstacle, scheduled_
         u = commands(t, x, 0.0, uav, obstacle, scheduled_turn_rate)
         omega = full_info_command(
             code, x[X_XO] - x[X_XR], x[X_YO] - x[X_YR], u[U_VO] * math.cos(x[X_PSIO]), u[U_VO] * math.sin(x[X_PSIO]),
-            x[X_PSIR], u[U_VR], full_info[1], full_info[2], uav[UAV_OMEGA_MAX],
+            x[X_PSIR], u[U_VR], full_info[0], full_info[1], uav[UAV_OMEGA_MAX],
         )  # fmt: skip
         return omega, law_state
     return los_command(t, x[X_PSIR], switch_on, law_state, law)
+
+
+@njit(cache=True)
+def guidance_step(t, x, bearing, stamp, on, law_state, law, sw, uav, obstacle, scheduled_turn_rate, full_info):
+    """One control step of guidance on the latest bearing (``stamp``: its capture time, -inf: none).
+
+    The law takes in the bearing, the switch sees whether a recent (and, with the threat test, a
+    near-constant) bearing exists, and the law commands. Returns (switch state, law state, omega_ca).
+    """
+    law_state = observe(bearing, stamp, law_state, law)
+    seen = 1.0 if (t - stamp <= law[LAW_COAST_TIME] and threat_confirmed(law_state, law)) else 0.0
+    on = update_switch(t, seen, on, sw)
+    omega_ca, law_state = avoidance_command(t, x, on, law, law_state, uav, obstacle, scheduled_turn_rate, full_info)
+    return on, law_state, omega_ca
 
 
 @njit(cache=True)
@@ -386,11 +399,10 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
     sw = switch_params(p)
     sen = sensor_params(p)
     ideal = is_ideal(sen)
-    r_acq, r_rel = sen[SEN_R_ACQ], sen[SEN_R_REL]
-    full_info = (law[LAW_CODE], p[P_PROTECT_RADIUS], p[P_HEADING_GAIN])
+    r_acq = sen[SEN_R_ACQ]
+    full_info = (p[P_PROTECT_RADIUS], p[P_HEADING_GAIN])
     uses_bearing = int(law[LAW_CODE]) != LAW_NONE or int(sw[SW_MODE]) == SWITCH_DETECTION
     law_state = initial_law_state(law)
-    coast_time = law[LAW_COAST_TIME]
     kind = int(obstacle[OBS_KIND])
     scheduled = kind == OBSTACLE_TURN_SCHEDULE
     may_coast = (
@@ -436,7 +448,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
         if uses_bearing and (tracked != 0.0 or d <= r_acq):
             lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
             azimuth = wrap_angle(lam - x[X_PSIR])
-            tracked, gimbal = track(tracked, gimbal, azimuth, d, sen, r_acq, r_rel)
+            tracked, gimbal = track(tracked, gimbal, azimuth, d, sen)
             if tracked != 0.0:
                 if ideal:
                     bearing, stamp = lam, t
@@ -455,11 +467,8 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
             bearing, stamp = queue_b[queue_head], queue_s[queue_head]
             queue_head = (queue_head + 1) % depth
             queue_len -= 1
-        law_state = observe(bearing, stamp, law_state, law)
-        seen = 1.0 if (t - stamp <= coast_time and threat_confirmed(law_state, law)) else 0.0
-        on = update_switch(t, seen, on, sw)
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
-        omega_ca, law_state = avoidance_command(t, x, on, law, law_state, uav, obstacle, rate, full_info)
+        on, law_state, omega_ca = guidance_step(t, x, bearing, stamp, on, law_state, law, sw, uav, obstacle, rate, full_info)
         u = commands(t, x, omega_ca, uav, obstacle, rate)
         dev = cross_track(x[X_XR], x[X_YR], path_x, path_y, path_ux, path_uy, path_radius)
         if dev > max_dev:

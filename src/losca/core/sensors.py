@@ -35,6 +35,8 @@ from .layout import (
     SEN_BIAS,
     SEN_FOCAL_PX,
     SEN_PAN_LIMIT,
+    SEN_R_ACQ,
+    SEN_R_REL,
     SEN_SLEW_RATE,
 )
 from .laws import saturate
@@ -75,20 +77,20 @@ def bearing_from_pixel(u, gimbal_pan, psi_r, focal_px):
 
 
 @njit(cache=True)
-def track(tracked, gimbal, azimuth_body, d, sen, r_acq, r_rel):
+def track(tracked, gimbal, azimuth_body, d, sen):
     """Detection with range hysteresis and field of view: returns (tracked, gimbal pan).
 
-    Untracked, the camera acquires a target within r_acq and within its field of regard (pan limit plus
-    half field of view), pointing the gimbal at it; tracked, it loses the target beyond r_rel or out of
-    the camera's field of view.
+    Untracked, the camera acquires a target within the acquire range SEN_R_ACQ and within its field of
+    regard (pan limit plus half field of view), pointing the gimbal at it; tracked, it loses the target
+    beyond the release range SEN_R_REL or out of the camera's field of view.
     """
     pan = sen[SEN_PAN_LIMIT]
     half = sen[SEN_HALF_FOV]
     if tracked == 0.0:
-        if d <= r_acq and abs(azimuth_body) <= pan + half:
+        if d <= sen[SEN_R_ACQ] and abs(azimuth_body) <= pan + half:
             return 1.0, saturate(azimuth_body, -pan, pan)
         return 0.0, gimbal
-    if d > r_rel or abs(wrap_angle(azimuth_body - gimbal)) > half:
+    if d > sen[SEN_R_REL] or abs(wrap_angle(azimuth_body - gimbal)) > half:
         return 0.0, gimbal
     return 1.0, gimbal
 

@@ -4,8 +4,6 @@ from numba import njit
 
 from .layout import (
     P_LATCHED,
-    P_R_ACQ,
-    P_R_REL,
     P_SWITCH,
     P_T_OFF,
     P_T_ON,
@@ -21,7 +19,7 @@ from .layout import (
 @njit(cache=True)
 def switch_params(p):
     """The switch's parameter tuple (indices SW_*) from the parameter vector."""
-    return (p[P_SWITCH], p[P_T_ON], p[P_T_OFF], p[P_R_ACQ], p[P_R_REL], p[P_LATCHED])
+    return (p[P_SWITCH], p[P_T_ON], p[P_T_OFF], p[P_LATCHED])
 
 
 @njit(cache=True)
