@@ -252,12 +252,13 @@ def avoidance_command(t, x, switch_on, law, law_state, uav, obstacle, scheduled_
     return los_command(t, x[X_PSIR], switch_on, law_state, law)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def guidance_step(t, x, bearing, stamp, on, law_state, law, sw, uav, obstacle, scheduled_turn_rate, full_info):
     """One control step of guidance on the latest bearing (``stamp``: its capture time, -inf: none).
 
     The law takes in the bearing, the switch sees whether a recent (and, with the threat test, a
     near-constant) bearing exists, and the law commands. Returns (switch state, law state, omega_ca).
+    Inlined into its callers: returned as a nested tuple from a call, it costs the kernel about 10 %.
     """
     law_state = observe(bearing, stamp, law_state, law)
     seen = 1.0 if (t - stamp <= law[LAW_COAST_TIME] and threat_confirmed(law_state, law)) else 0.0
