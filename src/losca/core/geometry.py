@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 from numba import njit
 
 TWO_PI = 2.0 * math.pi
@@ -13,12 +14,11 @@ def wrap_angle(a):
     """Wrap an angle to (-pi, pi] [rad]."""
     if -math.pi < a <= math.pi:
         return a
-    w = a - TWO_PI * math.ceil((a - math.pi) / TWO_PI)
-    if w > math.pi:  # rounding can leave the reduced angle a hair outside the interval
-        return w - TWO_PI
-    if w <= -math.pi:
-        return w + TWO_PI
-    return w
+    w = np.fmod(a + math.pi, TWO_PI)  # exact for any finite a
+    if w <= 0.0:
+        w += TWO_PI
+    w -= math.pi
+    return w if w > -math.pi else math.pi
 
 
 @njit(cache=True)

@@ -127,7 +127,9 @@ def los_command(t, psi_r, switch_on, state, law):
     if state[LS_COUNT] == 0.0 or age > law[LAW_COAST_TIME]:
         return 0.0, state
     rate = state[LS_RATE]
-    lam = state[LS_BEARING] + rate * age if age > 0.0 else state[LS_BEARING]
+    lam = state[LS_BEARING]
+    if age > 0.0 and math.isfinite(lam + rate * age):
+        lam = wrap_angle(lam + rate * age)
     beta = _bias(law, rate)
     side = state[LS_SIDE]
     if state[LS_ACTIVE] == 0.0:
