@@ -6,6 +6,7 @@ stop are off, so every encounter flies its full horizon step by step.
 
 from __future__ import annotations
 
+import math
 import resource
 import tempfile
 import time
@@ -13,22 +14,40 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
-from .campaign import plan_campaign, run_campaign
-from .core import layout as L
-from .encounters import EncounterBatch, draw_encounters, load_campaign_spec, lower
-from .engine import available_threads, run_batch, run_one
-from .reference import simulate_reference
-from .sim import Problem
+from .core.engine import RUN, SUMMARY
+from .core.laws import SIDE_FIXED, tangent_step
+from .evaluation.campaign import plan_campaign, run_campaign
+from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
+from .flight.engine import Batch, available_threads, run_batch
+from .flight.laws import Law, Param, law_names, make_law, register_law
+from .flight.reference import simulate_reference
+from .flight.sim import fly_single
 
 SPEC = "straight-line-v1"
+USER_LAW = "bench-user-paper"
 
 
-def _stepping(batch: EncounterBatch) -> EncounterBatch:
-    p = batch.p.copy()
-    p[:, L.P_COAST] = 0.0
-    p[:, L.P_STOP_RANGE] = np.inf
-    return replace(batch, p=p)
+@njit(cache=True)
+def _user_paper(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """The paper law written as a user would, registered from outside the package's laws."""
+    k, tau = params
+    return tangent_step(t, psi_r, bearing, stamp, valid, active, memory, k, 0.0, 0.0, 1.0, SIDE_FIXED, 1.0, tau)
+
+
+def _user_law():
+    if USER_LAW not in law_names():
+        paper = make_law("paper").law
+        register_law(Law(USER_LAW, _user_paper, description="bench: the paper law as a user law", params=dict(paper.params), memory=dict(paper.memory)))
+    return make_law(USER_LAW)
+
+
+def _stepping(batch: Batch) -> Batch:
+    run = batch.run.copy()
+    run[:, RUN.coast] = 0.0
+    run[:, RUN.stop_range] = math.inf
+    return replace(batch, run=run)
 
 
 def _timed(fn):
@@ -42,35 +61,41 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, np.random.default_rng(seed), 0, n_batch * available_threads())
     batch = _stepping(lower(spec, draws, avoidance=True))
-    run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1)
+    user = batch.with_law(_user_law())
+    for warm in (batch, user):
+        run_batch(replace(warm.rows(slice(0, 2)), n_steps=50), 1)
 
-    def rows(k: int) -> EncounterBatch:
-        return batch.rows(slice(0, k))
+    def rows(b: Batch, k: int) -> Batch:
+        return b.rows(slice(0, k))
 
-    one, t_one = _timed(lambda: run_batch(rows(n_batch), 1))
-    every, t_all = _timed(lambda: run_batch(rows(n_batch * available_threads()), available_threads()))
+    one, t_one = _timed(lambda: run_batch(rows(batch, n_batch), 1))
+    every, t_all = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads()))
+    user_one, t_user = _timed(lambda: run_batch(rows(user, n_batch), 1))
     single_rows = min(20, n_batch)
-    run_one(rows(1), 0)
-    singles, t_single = _timed(lambda: [run_one(batch, j)[1][L.S_HOLDS] for j in range(single_rows)])
+    fly_single(batch, 0)
+    singles, t_single = _timed(lambda: [fly_single(batch, j)[1][SUMMARY.holds] for j in range(single_rows)])
 
     reference_rows = 3
-    dt = batch.p[0, L.P_DT]
+    dt = float(batch.run[0, RUN.dt])
     t_ref = 0.0
     for j in range(reference_rows):
-        problem = Problem(None, None, True, batch.p[j], batch.x0[j], np.empty(0), np.empty(0), batch.n_steps)
-        _, elapsed = _timed(lambda problem=problem: simulate_reference(problem, rtol=1e-8, atol=1e-6))
+        _, elapsed = _timed(lambda j=j: simulate_reference(batch.rows(slice(j, j + 1)), rtol=1e-8, atol=1e-6))
         t_ref += elapsed
 
     with tempfile.TemporaryDirectory() as folder:
         plan = plan_campaign(spec, n_campaign, seed)
         _, t_campaign = _timed(lambda: run_campaign(plan, Path(folder) / "c"))
 
+    builtin_rate = float(one.steps.sum() / t_one)
+    user_rate = float(user_one.steps.sum() / t_user)
     return {
         "spec": SPEC,
         "threads": available_threads(),
-        "batch_steps_per_s_1core": float(one.steps.sum() / t_one),
+        "batch_steps_per_s_1core": builtin_rate,
         "batch_steps_per_s_all": float(every.steps.sum() / t_all),
-        "parallel_speedup": float((every.steps.sum() / t_all) / (one.steps.sum() / t_one)),
+        "parallel_speedup": float((every.steps.sum() / t_all) / builtin_rate),
+        "user_law_steps_per_s_1core": user_rate,
+        "user_law_cost_ratio": builtin_rate / user_rate,
         "single_run_steps_per_s": float(sum(singles) / t_single),
         "solve_ivp_steps_per_s": float(reference_rows * batch.n_steps / t_ref),
         "solve_ivp_rtol": 1e-8,

@@ -52,25 +52,31 @@ def scenarios() -> None:
 def run(
     scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
     obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    law: Optional[str] = typer.Option(None, "--law", help="Override the scenario's law: name or name:key=value:... (see `losca laws`)."),
+    sensor: Optional[str] = typer.Option(None, "--sensor", help="Override the scenario's sensor: ideal, camera-good, camera-poor."),
     no_avoidance: bool = typer.Option(False, "--no-avoidance", help="Fly the nominal task only."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/<id>)."),
     fmt: str = typer.Option("csv", "--format", help="Time-series format: csv or parquet."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly one scenario; write the time series and summary.json."""
+    from .flight.laws import parse_law
+    from .flight.sensors import sensor_profile
+    from .flight.sim import simulate
     from .scenarios import load_scenario
-    from .sim import simulate
 
     if fmt not in ("csv", "parquet"):
         raise LoscaError(f"--format must be 'csv' or 'parquet' (got {fmt!r})")
     spec = load_scenario(scenario)
-    result = simulate(spec, obstacle_speed=obstacle_speed, avoidance=not no_avoidance)
+    chosen = parse_law(law) if law is not None else None
+    sensor_spec = sensor_profile(sensor) if sensor is not None else None
+    result = simulate(spec, obstacle_speed=obstacle_speed, avoidance=not no_avoidance, law=chosen, sensor=sensor_spec)
     files = result.write(out or Path("losca-out") / spec.id, fmt)
     summary = result.summary()
     if as_json:
         _print_json(summary)
         return
-    table = Table(title=f"{spec.id}" + (" (no avoidance)" if no_avoidance else ""))
+    table = Table(title=f"{spec.id}" + (" (no avoidance)" if no_avoidance else f" ({result.law}, sensor {result.sensor})"))
     table.add_column("quantity")
     table.add_column("value", justify="right")
     table.add_row("min distance [m]", f"{result.min_distance:.2f}")
@@ -103,8 +109,8 @@ def certify(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Evaluate Lemma 1: P, W, lambda_v, c_d, every condition and the guaranteed obstacle speed."""
-    from .certificate import MODES, CertificateInputs
-    from .certificate import certify as evaluate
+    from .theory.certificate import MODES, CertificateInputs
+    from .theory.certificate import certify as evaluate
 
     if mode not in MODES:
         raise LoscaError(f"--mode must be 'paper' or 'strict' (got {mode!r})")
@@ -145,7 +151,7 @@ def certify(
 
 
 def _certify_design(inputs, mode: str, as_json: bool) -> None:
-    from .design import design_search
+    from .theory.design import design_search
 
     objective = "radius" if inputs.obstacle_speed > 0 and inputs.detection_radius is None else "speed"
     result = design_search(inputs, mode, objective)
@@ -170,7 +176,7 @@ def _certify_design(inputs, mode: str, as_json: bool) -> None:
 
 
 def _certify_falsify(inputs, mode: str, as_json: bool) -> None:
-    from .falsify import falsify
+    from .theory.falsify import falsify
 
     result = falsify(inputs, mode, claimed_obstacle_speed=inputs.obstacle_speed if inputs.obstacle_speed > 0 else None)
     if as_json:
@@ -223,7 +229,7 @@ def reproduce(
     horizon_cap: Optional[float] = typer.Option(None, help="Cap both scenarios' horizon [s] (smoke runs).", hidden=True),
 ) -> None:
     """Reproduce the paper: both scenarios, Figs. 3-10, summary.json and the claims table."""
-    from .reproduce import reproduce as run_all
+    from .report.reproduce import reproduce as run_all
 
     if horizon_cap is not None and not horizon_cap > 0:
         raise LoscaError(f"--horizon-cap must be > 0 (got {horizon_cap:g})")
@@ -256,8 +262,9 @@ def campaign(
     """Risk ratio of the LOS-only law over many paired encounters, in resumable Parquet shards."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from .campaign import plan_campaign, report_markdown, run_campaign, write_report
-    from .encounters import load_campaign_spec
+    from .evaluation.campaign import plan_campaign, report_markdown, run_campaign
+    from .evaluation.encounters import load_campaign_spec
+    from .report.campaign_report import write_report
 
     plan = plan_campaign(load_campaign_spec(spec), n, seed)
     folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
@@ -310,19 +317,25 @@ def envelope(
     eta0: float = typer.Option(0.2, "--eta0", help="eta(t0) [rad] used by the certificates' condition (8)."),
     headings: int = typer.Option(72, "--headings", help="Relative headings per (R, V_o) cell in the simulation."),
     radius: float = typer.Option(1155.0, "--radius", help="Detection radius for the speed-limit summary [m]."),
+    law: Optional[str] = typer.Option(None, "--law", help="Law of the empirical region (default: paper): name or name:key=value:..."),
+    sensor: Optional[str] = typer.Option(None, "--sensor", help="Sensor of the empirical region (default: ideal)."),
     out: Path = typer.Option(Path("losca-out/envelope"), help="Output folder."),
     as_json: bool = typer.Option(False, "--json", help="Print the envelope as JSON."),
 ) -> None:
     """Safety envelope over detection radius x obstacle speed: paper, strict, numerical, empirical."""
-    from .certificate import MODES, CertificateInputs, certify
-    from .envelope import REGIONS, compute_envelope, empirical_speed_limit
-    from .falsify import falsify
+    from .flight.laws import parse_law
+    from .flight.sensors import sensor_profile
     from .jsonio import write_json
-    from .plots import envelope_figure
+    from .report.plots import envelope_figure
+    from .theory.certificate import MODES, CertificateInputs, certify
+    from .theory.envelope import REGIONS, compute_envelope, empirical_speed_limit
+    from .theory.falsify import falsify
 
     if headings < 4:
         raise LoscaError(f"--headings must be >= 4 (got {headings})")
-    env = compute_envelope(eta0=eta0, headings=headings)
+    chosen = parse_law(law) if law is not None else None
+    sensor_spec = sensor_profile(sensor) if sensor is not None else None
+    env = compute_envelope(eta0=eta0, headings=headings, law=chosen, sensor=sensor_spec)
     at_radius = CertificateInputs(eta0=eta0, detection_radius=radius)
     limits = {}
     for m in MODES:
@@ -332,7 +345,7 @@ def envelope(
     falsified = falsify(at_radius, "strict")
     limits["numerical"] = falsified.numerical_obstacle_speed_max if limits["strict"] is not None else None
     limits["numerical_nominal_vr"] = falsified.numerical_obstacle_speed_max_nominal_vr
-    limits["empirical"] = empirical_speed_limit(radius, headings=headings)
+    limits["empirical"] = empirical_speed_limit(radius, headings=headings, law=chosen, sensor=sensor_spec)
     data = {**env.to_dict(), "radius": radius, "obstacle_speed_limit_at_radius": limits}
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "envelope.json", data)
@@ -353,13 +366,14 @@ def envelope(
 @app.command()
 def laws(as_json: bool = typer.Option(False, "--json", help="Print the registry as JSON.")) -> None:
     """List the avoidance laws and their parameters (LOS-only and full-info baselines)."""
-    from .laws import LAWS
+    from .flight.laws import get_law, law_names
 
+    registry = {name: get_law(name) for name in law_names()}
     if as_json:
-        _print_json({name: info.to_dict() for name, info in LAWS.items()})
+        _print_json({name: info.to_dict() for name, info in registry.items()})
         return
     table = Table("law", "kind", "description", "parameters (default)", title="Avoidance laws", show_lines=True)
-    for info in LAWS.values():
+    for info in registry.values():
         params = ", ".join(f"{k}={v.default}" + (f" {v.unit}" if v.unit else "") for k, v in info.params.items())
         table.add_row(info.name, "full-info" if info.full_info else "LOS-only", info.description, params or "-")
     console.print(table)
@@ -376,12 +390,12 @@ def compare(
     as_json: bool = typer.Option(False, "--json", help="Print law -> summary as JSON."),
 ) -> None:
     """Fly every law on the same draws: risk ratio with CI, induced NMACs, time in avoidance, deviation."""
-    from .compare import compare_laws, compare_markdown
-    from .encounters import load_campaign_spec
+    from .evaluation.compare import compare_laws, compare_markdown
+    from .evaluation.encounters import load_campaign_spec
+    from .flight.laws import parse_laws
+    from .flight.sensors import sensor_profile
     from .jsonio import write_json
-    from .laws import parse_laws
-    from .plots import compare_pareto
-    from .sensors import sensor_profile
+    from .report.plots import compare_pareto
 
     if n < 1:
         raise LoscaError(f"--n must be an integer >= 1 (got {n})")
@@ -408,24 +422,32 @@ def sixdof(
     scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
     aircraft: str = typer.Option("J3Cub", "--aircraft", help="JSBSim aircraft shipped in the wheel: J3Cub, c172p, c172x."),
     obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    law: Optional[str] = typer.Option(None, "--law", help="Override the scenario's law (LOS-only laws): name or name:key=value:..."),
+    sensor: Optional[str] = typer.Option(None, "--sensor", help="Override the scenario's sensor: ideal, camera-good, camera-poor."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/sixdof-<id>)."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ) -> None:
     """Fly a scenario in 6-DOF (JSBSim, inner-loop autopilot) and kinematically, side by side."""
+    from .flight.laws import parse_law
+    from .flight.lowering import lower_scenario
+    from .flight.sensors import sensor_profile
+    from .flight.sim import simulate
     from .jsonio import write_json
-    from .plots import sixdof_overlay
+    from .report.plots import sixdof_overlay
     from .scenarios import load_scenario
-    from .sim import build_problem, simulate
     from .sixdof import fly_sixdof, steady_turn_error
 
     spec = load_scenario(scenario)
-    problem = build_problem(spec, obstacle_speed=obstacle_speed)
-    six = fly_sixdof(problem, aircraft)
-    kin = simulate(spec, obstacle_speed=obstacle_speed)
+    chosen = parse_law(law) if law is not None else None
+    sensor_spec = sensor_profile(sensor) if sensor is not None else None
+    six = fly_sixdof(lower_scenario(spec, obstacle_speed=obstacle_speed, law=chosen, sensor=sensor_spec), aircraft)
+    kin = simulate(spec, obstacle_speed=obstacle_speed, law=chosen, sensor=sensor_spec)
     speed = spec.uav.speed if spec.uav.task.kind == "straight" else spec.uav.task.speed
     summary = {
         "scenario": spec.id,
         "aircraft": aircraft,
+        "law": kin.law,
+        "sensor": kin.sensor,
         "obstacle_speed": kin.obstacle_speed,
         "min_distance_sixdof": six.min_distance,
         "time_of_min_distance_sixdof": six.time_of_min_distance,
@@ -455,7 +477,7 @@ def sixdof_campaign_command(
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ) -> None:
     """6-DOF against kinematic on the same campaign draws: NMAC rate and minimum-distance shift."""
-    from .encounters import load_campaign_spec
+    from .evaluation.encounters import load_campaign_spec
     from .sixdof import sixdof_campaign
 
     result = sixdof_campaign(load_campaign_spec(spec), n, seed, workers, aircraft)

@@ -2,10 +2,9 @@
 
 Needs the ``[sixdof]`` extra (PyPI ``jsbsim``; the aircraft shipped in the wheel: J3Cub flies near the
 paper's 23 m/s, c172p/c172x need about 30 m/s and more). The guidance is the kinematic engine's own
-kernels — the sensor's detector (:func:`~losca.core.sensors.track`, ideal bearings), the guidance step
-(:func:`~losca.core.engine.guidance_step`: the law's memory, the switch and the law) and the
-task/saturation (:func:`~losca.core.engine.commands`) —
-fed from the JSBSim state at the control rate; the obstacle and the virtual target stay kinematic
+kernels — the sensor (:func:`~losca.core.sensors.sense`: detection, gimbal, frames, noise, latency,
+dropouts), the guidance step (:func:`~losca.core.engine.guidance_step`: the switch and the law with its
+memory) and the task/saturation — fed from the JSBSim state at the control rate; the obstacle and the virtual target stay kinematic
 (exact arcs, :func:`~losca.core.kinematics.propagate_arc`).
 
 Inner loop (gains below, tuned on J3Cub at 23 m/s):
@@ -21,19 +20,19 @@ import math
 import os
 import sys
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .core import layout as L
-from .core.engine import U_OMEGA_O, U_OMEGA_R, U_VO, U_VR, commands, guidance_step, obstacle_params, scheduled_rate, uav_params
-from .core.geometry import los_angle, wrap_angle
+from .core.engine import RUN, STATE, UAV, TASK_VIRTUAL_TARGET, guidance_step, obstacle_command, scheduled_rate, task_command
+from .core.geometry import wrap_angle
 from .core.kinematics import propagate_arc
-from .core.laws import initial_law_state, law_params
-from .core.sensors import is_ideal, sensor_params, track
-from .core.switching import switch_params
+from .core.laws import saturate
+from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
+from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError
-from .sim import Problem, avoidance_intervals
+from .flight.engine import Batch
+from .flight.sim import avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "fly_sixdof", "steady_turn_error"]
 
@@ -196,45 +195,67 @@ class SixDofResult:
     avoidance_intervals: list = field(default_factory=list)
 
 
-def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains = AutopilotGains()) -> SixDofResult:
-    """Fly ``problem`` (from :func:`losca.sim.build_problem` or a campaign row) with the UAV in JSBSim.
+def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = AutopilotGains()) -> SixDofResult:
+    """Fly the first encounter of ``batch`` (a lowered scenario or campaign row) with the UAV in JSBSim.
 
-    The bearing is ideal (exact while the detector tracks); the obstacle and virtual target are kinematic.
+    Every LOS-only law and every sensor is flown through the kinematic engine's own guidance and
+    sensor kernels at the control rate; the obstacle and the virtual target are kinematic.
+    Full-information baselines are refused: they read the true state, which 6-DOF validation of an
+    LOS-only law does not need.
+
+    Parameters
+    ----------
+    batch : Batch
+        Lowered encounters; row 0 is flown.
+    aircraft : str
+        JSBSim aircraft shipped in the wheel.
+    gains : AutopilotGains
+        Inner-loop gains.
+
+    Returns
+    -------
+    SixDofResult
+        The time series at the control rate and the minimum distance [m].
     """
-    p, x0 = problem.p, problem.x0
-    uav, law, obstacle, sw, sen = uav_params(p), law_params(p), obstacle_params(p), switch_params(p), sensor_params(p)
-    if not is_ideal(sen):
-        raise ParameterError("the 6-DOF run supports the ideal sensor only")
-    if int(p[L.P_LAW]) >= L.LAW_FULL_INFO:
-        raise ParameterError("the 6-DOF run flies the LOS-only laws only")
-    dt = problem.dt
-    speed = float(p[L.P_VR]) if int(p[L.P_TASK]) == L.TASK_STRAIGHT else float(p[L.P_VT_SPEED])
-    craft = JSBSimAircraft(aircraft, x0[L.X_XR], x0[L.X_YR], x0[L.X_PSIR], speed, gains=gains)
+    if batch.law.info.full_info:
+        raise ParameterError(f"the 6-DOF run flies LOS-only laws only (got the full-info baseline {batch.law.name!r})")
+    row = batch.rows(slice(0, 1))
+    uav, obstacle, sw, sen = (tuple(getattr(row, g)[0]) for g in ("uav", "obstacle", "switch", "sensor"))
+    params = tuple(row.params[0])
+    memory = tuple(float(v) for v in row.law.law.memory.values())
+    x0 = row.x0[0]
+    dt = float(row.run[0, RUN.dt])
+    s = STATE
+    virtual_target = uav[UAV.task] == TASK_VIRTUAL_TARGET
+    speed = uav[UAV.vt_speed] if virtual_target else uav[UAV.speed]
+    craft = JSBSimAircraft(aircraft, x0[s.x_r], x0[s.y_r], x0[s.psi_r], speed, gains=gains)
     x = list(x0)
-    law_state = initial_law_state(law)
-    on, tracked, gimbal = 0.0, 0.0, 0.0
-    bearing, stamp = math.nan, -math.inf
+    omega_max = uav[UAV.turn_rate_max]
+    ideal = is_ideal(sen)
+    depth = queue_depth(sen, dt)
+    queues = np.empty(depth), np.empty(depth), np.empty(depth)
+    sensing, rng, threat, on = SENSOR_MEMORY, np.uint64(row.seeds[0]), THREAT_MEMORY, 0.0
+    uses_bearing = sw[SWITCH.mode] != NEVER
     rows = []
-    for i in range(problem.n_steps + 1):
+    for i in range(row.n_steps + 1):
         t = i * dt
-        x[L.X_XR], x[L.X_YR], x[L.X_PSIR], v_true = craft.state()
-        d = math.hypot(x[L.X_XO] - x[L.X_XR], x[L.X_YO] - x[L.X_YR])
-        lam = los_angle(x[L.X_XR], x[L.X_YR], x[L.X_XO], x[L.X_YO])
-        tracked, gimbal = track(tracked, gimbal, wrap_angle(lam - x[L.X_PSIR]), d, sen)
-        if tracked:
-            bearing, stamp = lam, t
-        rate = scheduled_rate(t, problem.schedule_t, problem.schedule_w)
+        x[s.x_r], x[s.y_r], x[s.psi_r], v_true = craft.state()
+        d = math.hypot(x[s.x_o] - x[s.x_r], x[s.y_o] - x[s.y_r])
+        sensing, rng = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, *queues)
         state = tuple(x)
-        on, law_state, omega_ca = guidance_step(t, state, bearing, stamp, on, law_state, law, sw, uav, obstacle, rate, (0.0, 0.0))
-        u = commands(t, state, omega_ca, uav, obstacle, rate)
-        rows.append((t, *x[:3], v_true, x[L.X_XO], x[L.X_YO], x[L.X_PSIO], d, u[U_OMEGA_R], craft.turn_rate(), craft.bank(), omega_ca, on))
-        if i == problem.n_steps:
+        rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])
+        v_r, omega_tr = task_command(state, uav)
+        v_o, omega_o = obstacle_command(state, obstacle, rate)
+        on, memory, threat, omega_ca = guidance_step(row.law.key, t, state, v_r, v_o, sensing[6], sensing[7], on, memory, threat, params, sw, omega_max)
+        omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
+        rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))
+        if i == row.n_steps:
             break
-        craft.step(u[U_OMEGA_R], u[U_VR], dt)
-        x[L.X_XO], x[L.X_YO], x[L.X_PSIO] = propagate_arc(x[L.X_XO], x[L.X_YO], x[L.X_PSIO], u[U_VO], u[U_OMEGA_O], dt)
-        x[L.X_PSIO] = wrap_angle(x[L.X_PSIO])
-        if int(p[L.P_TASK]) == L.TASK_VIRTUAL_TARGET:
-            x[L.X_XVT], x[L.X_YVT], x[L.X_PSIVT] = propagate_arc(x[L.X_XVT], x[L.X_YVT], x[L.X_PSIVT], p[L.P_VT_SPEED], p[L.P_VT_RATE], dt)
+        craft.step(omega_r, v_r, dt)
+        x[s.x_o], x[s.y_o], x[s.psi_o] = propagate_arc(x[s.x_o], x[s.y_o], x[s.psi_o], v_o, omega_o, dt)
+        x[s.psi_o] = wrap_angle(x[s.psi_o])
+        if virtual_target:
+            x[s.x_vt], x[s.y_vt], x[s.psi_vt] = propagate_arc(x[s.x_vt], x[s.y_vt], x[s.psi_vt], uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)
     names = ("t", "x_r", "y_r", "psi_r", "v_r", "x_o", "y_o", "psi_o", "d", "omega_cmd", "omega", "bank", "omega_ca", "switch")
     table = np.array(rows)
     data = {name: table[:, k] for k, name in enumerate(names)}
@@ -244,8 +265,8 @@ def fly_sixdof(problem: Problem, aircraft: str = "J3Cub", gains: AutopilotGains 
 
 def _fly_row(args) -> tuple[float, float]:
     """Worker: one campaign encounter in 6-DOF (each process builds its own JSBSim)."""
-    p, x0, schedule_t, schedule_w, n_steps, aircraft = args
-    result = fly_sixdof(Problem(None, None, True, p, x0, schedule_t, schedule_w, n_steps), aircraft)
+    batch, aircraft = args
+    result = fly_sixdof(batch, aircraft)
     return result.min_distance, result.time_of_min_distance
 
 
@@ -254,20 +275,22 @@ def sixdof_campaign(spec, n: int, seed: int = 0, workers: int = 2, aircraft: str
     avoidance in 6-DOF and kinematically (full horizon, no early stop, for both)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .encounters import draw_encounters, lower
-    from .engine import run_batch
+    from .evaluation.encounters import draw_encounters, lower
+    from .flight.engine import run_batch
+    from .seeds import generator
 
     if n < 1 or n > spec.shard_size:
         raise ParameterError(f"n must lie in [1, {spec.shard_size}] (got {n})")
     if not 1 <= workers <= 64:
         raise ParameterError(f"workers must lie in [1, 64] (got {workers})")
     _jsbsim()
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0,)))
-    draws = draw_encounters(spec, rng, 0, spec.shard_size)
+    draws = draw_encounters(spec, generator(seed, 0), 0, spec.shard_size)
     batch = lower(spec, draws, True).rows(slice(0, n))
-    batch.p[:, L.P_STOP_RANGE] = math.inf
+    run = batch.run.copy()
+    run[:, RUN.stop_range] = math.inf
+    batch = replace(batch, run=run)
     kinematic = run_batch(batch).min_distance
-    jobs = [(batch.p[j], batch.x0[j], batch.schedule_t[j], batch.schedule_w[j], batch.n_steps, aircraft) for j in range(n)]
+    jobs = [(batch.rows(slice(j, j + 1)), aircraft) for j in range(n)]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         sixdof = np.array([m for m, _ in pool.map(_fly_row, jobs)])
     nmac = spec.nmac_distance

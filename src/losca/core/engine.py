@@ -1,145 +1,73 @@
-"""The simulation kernels: commands at one instant, one zero-order-hold step, a run, a batch.
+"""The simulation kernels: nominal commands at one instant, one zero-order-hold step, a run, a batch.
 
-One physics: the single run (``losca.sim``), the continuous reference (``losca.reference``) and the
-batch loop below all evaluate :func:`commands`; the runs propagate with :func:`hold_step`.
+One physics: every run is a row of :func:`simulate_batch` (a single run is a one-row batch), the
+continuous reference (``losca.flight.reference``) evaluates the same :func:`commands`, and the 6-DOF
+loop the same :func:`guidance_step` and :func:`~losca.core.sensors.sense`.
 
 The hot functions take and return scalars and tuples only: numba reference-counts every array
-argument on every call (about 14 ns each), which would dominate a step.
+argument on every call (about 14 ns each), which would dominate a step. Every row group is a tuple
+whose layout is declared once below (or in the module that owns it) and indexed by name.
 """
 
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
+from .dispatch import law_command, law_memory, law_parameters
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
-from .baselines import full_info_command
-from .laws import (
-    attacker_speed,
-    attacker_turn_rate,
-    initial_law_state,
-    law_params,
-    los_command,
-    observe,
-    saturate,
-    threat_confirmed,
-    tracking_speed,
-    tracking_turn_rate,
-)
-from .sensors import frame, is_ideal, sensor_params, slew, track
-from .layout import (
-    LAW_CODE,
-    LAW_COAST_TIME,
-    LAW_FULL_INFO,
-    LAW_NONE,
-    NR,
-    P_HEADING_GAIN,
-    P_PROTECT_RADIUS,
-    SEN_FRAME_DT,
-    SEN_LATENCY,
-    SEN_R_ACQ,
-    OBSTACLE_STRAIGHT,
-    P_COAST,
-    S_EXTRA_PATH,
-    S_HOLDS,
-    SW_MODE,
-    SW_T_OFF,
-    SW_T_ON,
-    SWITCH_DETECTION,
-    SWITCH_TIME,
-    OBS_ETA_OMEGA,
-    OBS_ETA_V,
-    OBS_KIND,
-    OBS_OMEGA_MAX,
-    OBS_SPEED,
-    OBS_SPEED_MAX,
-    OBS_SPEED_MIN,
-    OBSTACLE_ATTACKER,
-    OBSTACLE_STATIC,
-    OBSTACLE_TURN_SCHEDULE,
-    P_BO,
-    P_BTR,
-    P_DT,
-    P_ETA_OMEGA,
-    P_ETA_V,
-    P_ETA_VO,
-    P_ETA_WO,
-    P_M_GAIN,
-    P_OBSTACLE,
-    P_OMEGA_MAX,
-    P_OMEGA_TR,
-    P_PATH_RADIUS,
-    P_PATH_UX,
-    P_PATH_UY,
-    P_PATH_X,
-    P_PATH_Y,
-    P_STOP_AFTER,
-    P_STOP_DISTANCE,
-    P_STOP_RANGE,
-    P_TASK,
-    P_VO,
-    P_VO_MAX,
-    P_VO_MIN,
-    P_VR,
-    P_VR_MAX,
-    P_VR_MIN,
-    P_VT_RATE,
-    P_VT_SPEED,
-    S_FIRST_ON,
-    S_MAX_DEVIATION,
-    S_MIN_D,
-    S_PATH_LENGTH,
-    S_STEPS,
-    S_STEPS_ON,
-    S_T_MIN_D,
-    TASK_VIRTUAL_TARGET,
-    UAV_BTR,
-    UAV_ETA_OMEGA,
-    UAV_ETA_V,
-    UAV_M_GAIN,
-    UAV_OMEGA_MAX,
-    UAV_OMEGA_TR,
-    UAV_SPEED,
-    UAV_SPEED_MAX,
-    UAV_SPEED_MIN,
-    UAV_TASK,
-    UAV_VT_RATE,
-    UAV_VT_SPEED,
-    X_PSIO,
-    X_PSIR,
-    X_PSIVT,
-    X_XO,
-    X_XR,
-    X_XVT,
-    X_YO,
-    X_YR,
-    X_YVT,
-)
-from .switching import switch_params, update_switch
+from .laws import attacker_speed, attacker_turn_rate, saturate, tracking_speed, tracking_turn_rate
+from .layout import layout
+from .sensors import SENSOR, SENSOR_MEMORY, is_ideal, queue_depth, sense
+from .switching import DETECTION, NEVER, SWITCH, THREAT_MEMORY, TIME, threat_test, update_switch
 
-# commands tuple returned by `commands`
-U_VR = 0
+STATE = layout("State", "x_r y_r psi_r x_o y_o psi_o x_vt y_vt psi_vt")
+"""UAV, obstacle and virtual-target positions [m] and headings [rad]."""
+
+TASK_STRAIGHT = 0.0  # constant speed, constant turn rate (usually 0)
+TASK_VIRTUAL_TARGET = 1.0  # tracking laws (14), (15)
+
+UAV = layout("Uav", "task speed speed_min speed_max turn_rate_max turn_rate vt_speed vt_turn_rate eta_v eta_omega m vt_turn_rate_max")
+"""task code; speed, speed_min, speed_max [m/s]; turn_rate_max b of Eq. (13) [rad/s]; turn_rate of the
+straight task [rad/s]; the virtual target's speed [m/s] and turn rate [rad/s]; eta_v, eta_omega, m and
+b_tr [rad/s] of Eqs. (14)-(15)."""
+
+OBSTACLE_STATIC = 0.0
+OBSTACLE_STRAIGHT = 1.0
+OBSTACLE_TURN_SCHEDULE = 2.0  # piecewise-constant turn rate at constant speed
+OBSTACLE_ATTACKER = 3.0  # pursuit laws of Section 4.2
+
+OBSTACLE = layout("Obstacle", "kind speed speed_min speed_max turn_rate_max eta_v eta_omega")
+"""kind code; speed (static/straight/schedule), speed_min, speed_max (attacker) [m/s]; the attacker's
+turn-rate bound [rad/s] and gains."""
+
+RUN = layout("Run", "dt coast stop_range stop_after stop_distance path_x path_y path_ux path_uy path_radius")
+"""control period [s]; coast (1: cover quiet stretches by one exact hold); early stop once the range
+opens beyond stop_range [m] from stop_after [s] on, or falls below stop_distance [m]; the nominal path
+of the cross-track deviation: a point of the line or the circle's centre [m], the line's unit
+direction, the circle's radius [m] (0: a line)."""
+
+RECORD = layout(
+    "Record",
+    "t x_r y_r psi_r v_r x_o y_o psi_o v_o x_vt y_vt psi_vt lam eta d omega_tr omega_ca omega_r omega_o switch bearing bearing_stamp",
+)
+RECORD_COLUMNS = tuple("lambda" if name == "lam" else name for name in RECORD._fields)
+"""Columns of a recorded time series: states [m, rad], speeds [m/s], the LOS angle, eta [rad], the
+distance [m], the commands [rad/s], the switch, the delivered bearing [rad] and its capture time [s]."""
+
+SUMMARY = layout("Summary", "min_distance time_of_min_distance steps_on steps max_deviation path_length first_on holds extra_path")
+"""minimum distance [m] and its time [s]; control steps with avoidance on; steps flown (fewer after an
+early stop); maximum cross-track deviation [m]; path length [m]; first switch-on time [s] (inf: never);
+holds integrated one by one; path flown less the progress along a straight nominal path [m] (NaN: curved)."""
+
+U_VR = 0  # the commands tuple of `commands`: V_r, omega_tr, omega_ca, omega_r, V_o, omega_o
 U_OMEGA_TR = 1
 U_OMEGA_CA = 2
 U_OMEGA_R = 3
 U_VO = 4
 U_OMEGA_O = 5
-
-
-@njit(cache=True)
-def uav_params(p):
-    """The UAV's parameter tuple (indices UAV_*) from the parameter vector."""
-    return (
-        p[P_TASK], p[P_VR], p[P_VR_MIN], p[P_VR_MAX], p[P_OMEGA_MAX], p[P_OMEGA_TR],
-        p[P_VT_SPEED], p[P_VT_RATE], p[P_ETA_V], p[P_ETA_OMEGA], p[P_M_GAIN], p[P_BTR],
-    )  # fmt: skip
-
-
-@njit(cache=True)
-def obstacle_params(p):
-    """The obstacle's parameter tuple (indices OBS_*) from the parameter vector."""
-    return (p[P_OBSTACLE], p[P_VO], p[P_VO_MIN], p[P_VO_MAX], p[P_BO], p[P_ETA_VO], p[P_ETA_WO])
 
 
 @njit(cache=True)
@@ -158,113 +86,104 @@ def scheduled_rate(t, schedule_t, schedule_w):
 
 
 @njit(cache=True)
+def task_command(x, uav):
+    """The nominal task's (V_r [m/s], omega_tr [rad/s]) for the state tuple ``x``: Eqs. (14)-(15) or constant."""
+    if uav[UAV.task] == TASK_VIRTUAL_TARGET:
+        s = STATE
+        v_r = tracking_speed(
+            x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_vt], x[s.y_vt], x[s.psi_vt],
+            uav[UAV.vt_speed], uav[UAV.eta_v], uav[UAV.speed_min], uav[UAV.speed_max],
+        )  # fmt: skip
+        omega_tr = tracking_turn_rate(
+            x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_vt], x[s.y_vt], x[s.psi_vt],
+            uav[UAV.vt_turn_rate], uav[UAV.eta_omega], uav[UAV.m], uav[UAV.vt_turn_rate_max],
+        )  # fmt: skip
+        return v_r, omega_tr
+    return uav[UAV.speed], uav[UAV.turn_rate]
+
+
+@njit(cache=True)
+def obstacle_command(x, obstacle, scheduled_turn_rate):
+    """The obstacle's (V_o [m/s], omega_o [rad/s]) for its kind."""
+    kind = obstacle[OBSTACLE.kind]
+    if kind == OBSTACLE_STATIC:
+        return 0.0, 0.0
+    if kind == OBSTACLE_ATTACKER:
+        s = STATE
+        v_o = attacker_speed(
+            x[s.x_o], x[s.y_o], x[s.psi_o], x[s.x_r], x[s.y_r],
+            obstacle[OBSTACLE.eta_v], obstacle[OBSTACLE.speed_min], obstacle[OBSTACLE.speed_max],
+        )  # fmt: skip
+        omega_o = attacker_turn_rate(
+            x[s.x_o], x[s.y_o], x[s.psi_o], x[s.x_r], x[s.y_r], obstacle[OBSTACLE.eta_omega], obstacle[OBSTACLE.turn_rate_max]
+        )
+        return v_o, omega_o
+    if kind == OBSTACLE_TURN_SCHEDULE:
+        return obstacle[OBSTACLE.speed], scheduled_turn_rate
+    return obstacle[OBSTACLE.speed], 0.0
+
+
+@njit(cache=True)
 def commands(t, x, omega_ca, uav, obstacle, scheduled_turn_rate):
     """The task, obstacle and total turn-rate commands at time ``t`` for the state tuple ``x``, given the
-    avoidance command ``omega_ca`` (computed by the caller: :func:`avoidance_command`). Total UAV turn
-    rate saturated, Eq. (13).
+    avoidance command ``omega_ca``. Total UAV turn rate saturated, Eq. (13).
 
     Returns
     -------
     tuple
         (V_r [m/s], omega_tr, omega_ca, omega_r [rad/s], V_o [m/s], omega_o [rad/s]), indices U_*.
     """
-    x_r = x[X_XR]
-    y_r = x[X_YR]
-    psi_r = x[X_PSIR]
-    if int(uav[UAV_TASK]) == TASK_VIRTUAL_TARGET:
-        v_r = tracking_speed(
-            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT],
-            uav[UAV_VT_SPEED], uav[UAV_ETA_V], uav[UAV_SPEED_MIN], uav[UAV_SPEED_MAX],
-        )  # fmt: skip
-        omega_tr = tracking_turn_rate(
-            x_r, y_r, psi_r, x[X_XVT], x[X_YVT], x[X_PSIVT],
-            uav[UAV_VT_RATE], uav[UAV_ETA_OMEGA], uav[UAV_M_GAIN], uav[UAV_BTR],
-        )  # fmt: skip
-    else:
-        v_r = uav[UAV_SPEED]
-        omega_tr = uav[UAV_OMEGA_TR]
-    b = uav[UAV_OMEGA_MAX]
-    omega_r = saturate(omega_tr + omega_ca, -b, b)
-
-    kind = int(obstacle[OBS_KIND])
-    if kind == OBSTACLE_STATIC:
-        v_o = 0.0
-        omega_o = 0.0
-    elif kind == OBSTACLE_ATTACKER:
-        v_o = attacker_speed(
-            x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, obstacle[OBS_ETA_V], obstacle[OBS_SPEED_MIN], obstacle[OBS_SPEED_MAX]
-        )
-        omega_o = attacker_turn_rate(x[X_XO], x[X_YO], x[X_PSIO], x_r, y_r, obstacle[OBS_ETA_OMEGA], obstacle[OBS_OMEGA_MAX])
-    elif kind == OBSTACLE_TURN_SCHEDULE:
-        v_o = obstacle[OBS_SPEED]
-        omega_o = scheduled_turn_rate
-    else:
-        v_o = obstacle[OBS_SPEED]
-        omega_o = 0.0
-    return (v_r, omega_tr, omega_ca, omega_r, v_o, omega_o)
+    v_r, omega_tr = task_command(x, uav)
+    v_o, omega_o = obstacle_command(x, obstacle, scheduled_turn_rate)
+    b = uav[UAV.turn_rate_max]
+    return (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -b, b), v_o, omega_o)
 
 
 @njit(cache=True)
 def heading_directions(x):
     """(cos, sin) of the UAV, obstacle and virtual-target headings of ``x``: the companion of :func:`hold_step`."""
+    s = STATE
     return (
-        math.cos(x[X_PSIR]), math.sin(x[X_PSIR]),
-        math.cos(x[X_PSIO]), math.sin(x[X_PSIO]),
-        math.cos(x[X_PSIVT]), math.sin(x[X_PSIVT]),
+        math.cos(x[s.psi_r]), math.sin(x[s.psi_r]),
+        math.cos(x[s.psi_o]), math.sin(x[s.psi_o]),
+        math.cos(x[s.psi_vt]), math.sin(x[s.psi_vt]),
     )  # fmt: skip
 
 
 @njit(cache=True)
 def hold_step(x, dirs, u, uav, dt):
-    """Propagate every vehicle exactly over one hold of length ``dt`` with the commands ``u``.
+    """Propagate every vehicle exactly over one hold of length ``dt`` [s] with the commands ``u``.
 
     ``dirs`` carries (cos, sin) of the three headings (see :func:`propagate_arc_dir`). Returns the new
     state tuple (headings wrapped to (-pi, pi]) and the new ``dirs``.
     """
-    xr, yr, psir, cr, sr = propagate_arc_dir(x[X_XR], x[X_YR], x[X_PSIR], dirs[0], dirs[1], u[U_VR], u[U_OMEGA_R], dt)
-    xo, yo, psio, co, so = propagate_arc_dir(x[X_XO], x[X_YO], x[X_PSIO], dirs[2], dirs[3], u[U_VO], u[U_OMEGA_O], dt)
-    xv, yv, psiv, cv, sv = x[X_XVT], x[X_YVT], x[X_PSIVT], dirs[4], dirs[5]
-    if int(uav[UAV_TASK]) == TASK_VIRTUAL_TARGET:
-        xv, yv, psiv, cv, sv = propagate_arc_dir(xv, yv, psiv, cv, sv, uav[UAV_VT_SPEED], uav[UAV_VT_RATE], dt)
+    s = STATE
+    xr, yr, psir, cr, sr = propagate_arc_dir(x[s.x_r], x[s.y_r], x[s.psi_r], dirs[0], dirs[1], u[U_VR], u[U_OMEGA_R], dt)
+    xo, yo, psio, co, so = propagate_arc_dir(x[s.x_o], x[s.y_o], x[s.psi_o], dirs[2], dirs[3], u[U_VO], u[U_OMEGA_O], dt)
+    xv, yv, psiv, cv, sv = x[s.x_vt], x[s.y_vt], x[s.psi_vt], dirs[4], dirs[5]
+    if uav[UAV.task] == TASK_VIRTUAL_TARGET:
+        xv, yv, psiv, cv, sv = propagate_arc_dir(xv, yv, psiv, cv, sv, uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)
     state = (xr, yr, wrap_angle(psir), xo, yo, wrap_angle(psio), xv, yv, wrap_angle(psiv))
     return state, (cr, sr, co, so, cv, sv)
 
 
-@njit(cache=True)
-def avoidance_command(t, x, switch_on, law, law_state, uav, obstacle, scheduled_turn_rate, full_info):
-    """omega_ca from the configured law: (omega_ca, new law state).
-
-    An LOS-only law sees (t, psi_r) and its own memory of measured bearings only. A full-information
-    baseline (``full_info``: (protected radius, heading gain)) reads the TRUE relative state.
-    """
-    code = int(law[LAW_CODE])
-    if code == LAW_NONE:
-        return 0.0, law_state
-    if code >= LAW_FULL_INFO:
-        if switch_on == 0.0:
-            return 0.0, law_state
-        u = commands(t, x, 0.0, uav, obstacle, scheduled_turn_rate)
-        omega = full_info_command(
-            code, x[X_XO] - x[X_XR], x[X_YO] - x[X_YR], u[U_VO] * math.cos(x[X_PSIO]), u[U_VO] * math.sin(x[X_PSIO]),
-            x[X_PSIR], u[U_VR], full_info[0], full_info[1], uav[UAV_OMEGA_MAX],
-        )  # fmt: skip
-        return omega, law_state
-    return los_command(t, x[X_PSIR], switch_on, law_state, law)
-
-
 @njit(cache=True, inline="always")
-def guidance_step(t, x, bearing, stamp, on, law_state, law, sw, uav, obstacle, scheduled_turn_rate, full_info):
+def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max):
     """One control step of guidance on the latest bearing (``stamp``: its capture time, -inf: none).
 
-    The law takes in the bearing, the switch sees whether a recent (and, with the threat test, a
-    near-constant) bearing exists, and the law commands. Returns (switch state, law state, omega_ca).
-    Inlined into its callers: returned as a nested tuple from a call, it costs the kernel about 10 %.
+    The bearing is valid while at most SWITCH.coast_time old; the switch sees whether a valid (and,
+    with the threat test, near-constant) bearing exists; the law ``law`` (a literal key) commands.
+    Returns (switch state, law memory, threat-filter state, omega_ca [rad/s]).
     """
-    law_state = observe(bearing, stamp, law_state, law)
-    seen = 1.0 if (t - stamp <= law[LAW_COAST_TIME] and threat_confirmed(law_state, law)) else 0.0
-    on = update_switch(t, seen, on, sw)
-    omega_ca, law_state = avoidance_command(t, x, on, law, law_state, uav, obstacle, scheduled_turn_rate, full_info)
-    return on, law_state, omega_ca
+    valid = 1.0 if t - stamp <= sw[SWITCH.coast_time] else 0.0
+    threat, confirmed = threat_test(bearing, stamp, threat, sw)
+    on = update_switch(t, valid if confirmed else 0.0, on, sw)
+    s = STATE
+    omega_ca, memory = law_command(
+        law, t, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], x[s.psi_o], v_r, v_o,
+        bearing, stamp, valid, on, omega_max, params, memory,
+    )  # fmt: skip
+    return on, memory, threat, omega_ca
 
 
 @njit(cache=True)
@@ -312,19 +231,20 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
     """
     if on != 0.0 or u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0:
         return 0
+    s = STATE
     t = i * dt
-    rx = x[X_XO] - x[X_XR]
-    ry = x[X_YO] - x[X_YR]
-    vx = u[U_VO] * math.cos(x[X_PSIO]) - u[U_VR] * math.cos(x[X_PSIR])
-    vy = u[U_VO] * math.sin(x[X_PSIO]) - u[U_VR] * math.sin(x[X_PSIR])
+    rx = x[s.x_o] - x[s.x_r]
+    ry = x[s.y_o] - x[s.y_r]
+    vx = u[U_VO] * math.cos(x[s.psi_o]) - u[U_VR] * math.cos(x[s.psi_r])
+    vy = u[U_VO] * math.sin(x[s.psi_o]) - u[U_VR] * math.sin(x[s.psi_r])
     limit = n_steps * dt - t
-    mode = int(sw[SW_MODE])
-    if mode == SWITCH_TIME:
-        if t < sw[SW_T_ON]:
-            limit = min(limit, sw[SW_T_ON] - t)
-        elif t < sw[SW_T_OFF]:
+    mode = sw[SWITCH.mode]
+    if mode == TIME:
+        if t < sw[SWITCH.t_on]:
+            limit = min(limit, sw[SWITCH.t_on] - t)
+        elif t < sw[SWITCH.t_off]:
             return 0
-    elif mode == SWITCH_DETECTION:
+    elif mode == DETECTION:
         limit = min(limit, _entry_time(rx, ry, vx, vy, r_acq))
     limit = min(limit, _entry_time(rx, ry, vx, vy, stop_distance))
     if stop_range < math.inf:
@@ -336,89 +256,75 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
 
 @njit(cache=True)
 def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
-    lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
-    out[i, 0] = t
-    out[i, 1] = x[X_XR]
-    out[i, 2] = x[X_YR]
-    out[i, 3] = x[X_PSIR]
-    out[i, 4] = u[U_VR]
-    out[i, 5] = x[X_XO]
-    out[i, 6] = x[X_YO]
-    out[i, 7] = x[X_PSIO]
-    out[i, 8] = u[U_VO]
-    out[i, 9] = x[X_XVT]
-    out[i, 10] = x[X_YVT]
-    out[i, 11] = x[X_PSIVT]
-    out[i, 12] = lam
-    out[i, 13] = eta_angle(x[X_PSIR], lam)
-    out[i, 14] = distance(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
-    out[i, 15] = u[U_OMEGA_TR]
-    out[i, 16] = u[U_OMEGA_CA]
-    out[i, 17] = u[U_OMEGA_R]
-    out[i, 18] = u[U_OMEGA_O]
-    out[i, 19] = switch_on
-    out[i, 20] = bearing
-    out[i, 21] = stamp if stamp > -math.inf else math.nan
+    s = STATE
+    lam = los_angle(x[s.x_r], x[s.y_r], x[s.x_o], x[s.y_o])
+    row = (
+        t, x[s.x_r], x[s.y_r], x[s.psi_r], u[U_VR], x[s.x_o], x[s.y_o], x[s.psi_o], u[U_VO],
+        x[s.x_vt], x[s.y_vt], x[s.psi_vt], lam, eta_angle(x[s.psi_r], lam),
+        distance(x[s.x_r], x[s.y_r], x[s.x_o], x[s.y_o]), u[U_OMEGA_TR], u[U_OMEGA_CA], u[U_OMEGA_R],
+        u[U_OMEGA_O], switch_on, bearing, stamp if stamp > -math.inf else math.nan,
+    )  # fmt: skip
+    for c in range(len(row)):
+        out[i, c] = row[c]
 
 
 @njit(cache=True)
-def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, record, summary):
-    """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold.
+def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, n_steps, switch0, seed, record, summary, final):
+    """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
 
-    At each step t_i = i dt: update the switch from the detector, evaluate :func:`commands`, record,
-    propagate exactly to t_{i+1} with :func:`hold_step`. The minimum distance is taken over each
-    hold's relative chord (the relative motion is linear to within O(omega dt^2)), not only at the
-    samples. The run stops early once resolved: from t = p[P_STOP_AFTER] on, with the range opening
-    beyond p[P_STOP_RANGE], or with the range below p[P_STOP_DISTANCE].
+    At each step t_i = i dt: the sensor delivers what it has, guidance updates the switch and the law
+    commands, then every vehicle is propagated exactly to t_{i+1} with :func:`hold_step`. The minimum
+    distance is taken over each hold's relative chord (the relative motion is linear to within
+    O(omega dt^2)), not only at the samples. The run stops early once resolved: from RUN.stop_after
+    on with the range opening beyond RUN.stop_range, or with the range below RUN.stop_distance.
 
-    With p[P_COAST] set, stretches where nothing can change (see :func:`coast_holds`) are covered by
+    With RUN.coast set, stretches where nothing can change (see :func:`coast_holds`) are covered by
     one exact hold; the relative motion is then a straight chord, so the minimum distance, the
     deviation (linear along the chord) and the recorded rows are the same as step by step, up to
     rounding.
 
     Parameters
     ----------
-    x0 : ndarray (NX,)
+    law : str
+        The law's key (a literal: see :mod:`losca.core.dispatch`).
+    x0 : ndarray (len(STATE),)
         Initial state (not modified).
+    run, uav, obstacle, sw, sen : tuple
+        Row groups, layouts :data:`RUN`, :data:`UAV`, :data:`OBSTACLE`, :data:`SWITCH`, :data:`SENSOR`.
+    params, memory : tuple
+        The law's parameters and initial memory.
     seed : uint64
         Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
-    record : ndarray (n_steps + 1, NR) or (0, NR)
+    record : ndarray (n_steps + 1, len(RECORD)) or (0, len(RECORD))
         Time series written here when it has rows; row i holds the state at t_i and the commands
         computed there (the last row's commands are not applied). Rows after an early stop are NaN.
-    summary : ndarray (NS,)
-        Receives the S_* summary.
-
-    Returns
-    -------
-    ndarray (NX,)
-        The state at the last step flown.
+    summary : ndarray (len(SUMMARY),)
+        Receives the summary.
+    final : ndarray (len(STATE),)
+        Receives the state at the last step flown.
     """
-    dt = p[P_DT]
-    uav = uav_params(p)
-    law = law_params(p)
-    obstacle = obstacle_params(p)
-    sw = switch_params(p)
-    sen = sensor_params(p)
+    dt = run[RUN.dt]
     ideal = is_ideal(sen)
-    r_acq = sen[SEN_R_ACQ]
-    full_info = (p[P_PROTECT_RADIUS], p[P_HEADING_GAIN])
-    uses_bearing = int(law[LAW_CODE]) != LAW_NONE or int(sw[SW_MODE]) == SWITCH_DETECTION
-    law_state = initial_law_state(law)
-    kind = int(obstacle[OBS_KIND])
+    r_acq = sen[SENSOR.acquire_range]
+    omega_max = uav[UAV.turn_rate_max]
+    uses_bearing = sw[SWITCH.mode] != NEVER
+    kind = obstacle[OBSTACLE.kind]
     scheduled = kind == OBSTACLE_TURN_SCHEDULE
     may_coast = (
-        p[P_COAST] != 0.0
-        and int(uav[UAV_TASK]) != TASK_VIRTUAL_TARGET
+        run[RUN.coast] != 0.0
+        and uav[UAV.task] != TASK_VIRTUAL_TARGET
         and (kind == OBSTACLE_STATIC or kind == OBSTACLE_STRAIGHT or scheduled)
     )
-    path_x, path_y, path_ux, path_uy, path_radius = p[P_PATH_X], p[P_PATH_Y], p[P_PATH_UX], p[P_PATH_UY], p[P_PATH_RADIUS]
-    stop_range, stop_after, stop_distance = p[P_STOP_RANGE], p[P_STOP_AFTER], p[P_STOP_DISTANCE]
+    path_x, path_y, path_ux, path_uy, path_radius = run[RUN.path_x], run[RUN.path_y], run[RUN.path_ux], run[RUN.path_uy], run[RUN.path_radius]
+    stop_range, stop_after, stop_distance = run[RUN.stop_range], run[RUN.stop_after], run[RUN.stop_distance]
+    s = STATE
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8])
     dirs = heading_directions(x)
     keep = record.shape[0] > 0
     on = switch0
-    ax = x[X_XO] - x[X_XR]
-    ay = x[X_YO] - x[X_YR]
+    threat = THREAT_MEMORY
+    ax = x[s.x_o] - x[s.x_r]
+    ay = x[s.y_o] - x[s.y_r]
     d = math.sqrt(ax * ax + ay * ay)
     min_d = d
     t_min = 0.0
@@ -428,50 +334,25 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
     path = 0.0
     flown = n_steps
     holds = 0
-    # sensor state: track flag, gimbal pan, dropout chain, frame clock, noise stream, latency queue
-    tracked = 0.0
-    gimbal = 0.0
-    bad = 0.0
+    sensing = SENSOR_MEMORY
     rng = seed
-    next_frame = 0.0
-    frame_dt = sen[SEN_FRAME_DT]
-    depth = 1 if ideal else int(math.ceil(sen[SEN_LATENCY] / max(frame_dt, dt))) + 2
+    depth = queue_depth(sen, dt)
     queue_t = np.empty(depth)
     queue_b = np.empty(depth)
     queue_s = np.empty(depth)
-    queue_head = 0
-    queue_len = 0
-    bearing = math.nan
-    stamp = -math.inf
     i = 0
     while True:
         t = i * dt
-        if uses_bearing and (tracked != 0.0 or d <= r_acq):
-            lam = los_angle(x[X_XR], x[X_YR], x[X_XO], x[X_YO])
-            azimuth = wrap_angle(lam - x[X_PSIR])
-            tracked, gimbal = track(tracked, gimbal, azimuth, d, sen)
-            if tracked != 0.0:
-                if ideal:
-                    bearing, stamp = lam, t
-                else:
-                    gimbal = slew(gimbal, azimuth, sen, dt)
-                    if t >= next_frame:
-                        next_frame = max(next_frame + frame_dt, t - frame_dt) if frame_dt > 0.0 else t
-                        rng, bad, measured = frame(rng, bad, lam, x[X_PSIR], gimbal, sen)
-                        if measured == measured and queue_len < depth:
-                            slot = (queue_head + queue_len) % depth
-                            queue_t[slot] = t + sen[SEN_LATENCY]
-                            queue_b[slot] = measured
-                            queue_s[slot] = t
-                            queue_len += 1
-        while queue_len > 0 and queue_t[queue_head] <= t:
-            bearing, stamp = queue_b[queue_head], queue_s[queue_head]
-            queue_head = (queue_head + 1) % depth
-            queue_len -= 1
+        sensing, rng = sense(
+            t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, queue_t, queue_b, queue_s
+        )
+        bearing, stamp = sensing[6], sensing[7]
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
-        on, law_state, omega_ca = guidance_step(t, x, bearing, stamp, on, law_state, law, sw, uav, obstacle, rate, full_info)
-        u = commands(t, x, omega_ca, uav, obstacle, rate)
-        dev = cross_track(x[X_XR], x[X_YR], path_x, path_y, path_ux, path_uy, path_radius)
+        v_r, omega_tr = task_command(x, uav)
+        v_o, omega_o = obstacle_command(x, obstacle, rate)
+        on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
+        u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
+        dev = cross_track(x[s.x_r], x[s.y_r], path_x, path_y, path_ux, path_uy, path_radius)
         if dev > max_dev:
             max_dev = dev
         if keep:
@@ -490,7 +371,7 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
                     if schedule_t[k] > t:
                         next_change = schedule_t[k]
                         break
-            if tracked == 0.0 and queue_len == 0:
+            if sensing[0] == 0.0 and sensing[5] == 0:
                 span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change))
         if span > 1:
             start = x
@@ -503,8 +384,8 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
             holds += 1
         x, dirs = hold_step(x, dirs, u, uav, span * dt)
         path += u[U_VR] * span * dt
-        bx = x[X_XO] - x[X_XR]
-        by = x[X_YO] - x[X_YR]
+        bx = x[s.x_o] - x[s.x_r]
+        by = x[s.y_o] - x[s.y_r]
         ex = bx - ax
         ey = by - ay
         ee = ex * ex + ey * ey
@@ -524,38 +405,53 @@ def simulate_kernel(x0, p, schedule_t, schedule_w, n_steps, switch0, seed, recor
             if keep:
                 t_end = flown * dt
                 rate = scheduled_rate(t_end, schedule_t, schedule_w) if scheduled else 0.0
-                omega_end, _ = avoidance_command(t_end, x, on, law, law_state, uav, obstacle, rate, full_info)
-                _record_row(record, flown, t_end, x, commands(t_end, x, omega_end, uav, obstacle, rate), on, bearing, stamp)
+                v_r, omega_tr = task_command(x, uav)
+                v_o, omega_o = obstacle_command(x, obstacle, rate)
+                valid = 1.0 if t_end - stamp <= sw[SWITCH.coast_time] else 0.0
+                omega_end, _ = law_command(
+                    law, t_end, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], x[s.psi_o], v_r, v_o,
+                    bearing, stamp, valid, on, omega_max, params, memory,
+                )  # fmt: skip
+                u = (v_r, omega_tr, omega_end, saturate(omega_tr + omega_end, -omega_max, omega_max), v_o, omega_o)
+                _record_row(record, flown, t_end, x, u, on, bearing, stamp)
                 record[flown + 1 :, :] = np.nan
             break
         ax = bx
         ay = by
         d = d_next
-    summary[S_MIN_D] = min_d
-    summary[S_T_MIN_D] = t_min
-    summary[S_STEPS_ON] = steps_on
-    summary[S_STEPS] = flown
-    summary[S_MAX_DEVIATION] = max_dev
-    summary[S_PATH_LENGTH] = path
-    summary[S_FIRST_ON] = first_on
-    summary[S_HOLDS] = holds
+    summary[SUMMARY.min_distance] = min_d
+    summary[SUMMARY.time_of_min_distance] = t_min
+    summary[SUMMARY.steps_on] = steps_on
+    summary[SUMMARY.steps] = flown
+    summary[SUMMARY.max_deviation] = max_dev
+    summary[SUMMARY.path_length] = path
+    summary[SUMMARY.first_on] = first_on
+    summary[SUMMARY.holds] = holds
     if path_radius == 0.0:
-        summary[S_EXTRA_PATH] = path - ((x[X_XR] - x0[X_XR]) * path_ux + (x[X_YR] - x0[X_YR]) * path_uy)
+        summary[SUMMARY.extra_path] = path - ((x[s.x_r] - x0[s.x_r]) * path_ux + (x[s.y_r] - x0[s.y_r]) * path_uy)
     else:
-        summary[S_EXTRA_PATH] = math.nan
-    out = np.empty(len(x0))
-    for k in range(len(x0)):
-        out[k] = x[k]
-    return out
+        summary[SUMMARY.extra_path] = math.nan
+    for k in range(len(x)):
+        final[k] = x[k]
+
+
+_N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBSTACLE), len(SWITCH), len(SENSOR)
 
 
 @njit(cache=True, parallel=True)
-def simulate_batch(x0, p, schedule_t, schedule_w, n_steps, switch0, seeds, summaries):
-    """Fly every row of ``x0`` / ``p`` with :func:`simulate_kernel`, in parallel over encounters.
+def simulate_batch(law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, n_steps, switch0, seeds, records, summaries, finals):
+    """Fly every row with :func:`simulate_kernel`, in parallel over encounters: the one entry point.
 
-    ``schedule_t`` / ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first
-    NaN time (pad with NaN).
+    Every group argument is a 2-D array with one row per encounter (layouts as in
+    :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
+    ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first NaN time.
+    ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to.
     """
-    empty = np.empty((0, NR))
+    literally(law)
+    memory = law_memory(law)
     for j in prange(x0.shape[0]):
-        simulate_kernel(x0[j], p[j], schedule_t[j], schedule_w[j], n_steps, switch0[j], seeds[j], empty, summaries[j])
+        simulate_kernel(
+            law, x0[j], to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE),
+            to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j]), memory,
+            schedule_t[j], schedule_w[j], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
+        )  # fmt: skip

@@ -1,7 +1,8 @@
-"""Guidance laws on floats: the LOS avoidance law, tracking laws (14)-(15), the attacker, saturation.
+"""Guidance laws on floats: the tangent-flight family of LOS laws, tracking laws (14)-(15), the attacker, saturation.
 
-The avoidance law sees only what a gimbal camera and the autopilot give: time, heading and the LOS
-angle. Its signature has no range and no obstacle velocity, by construction.
+The LOS-only laws (``losca.laws``) are built from these pieces; they see only what a gimbal camera
+and the autopilot give: time, heading, speed and measured bearings. No signature here has a range or
+an obstacle velocity.
 """
 
 import math
@@ -9,38 +10,6 @@ import math
 from numba import njit
 
 from .geometry import HALF_PI, wrap_angle
-from .layout import (
-    LAW_ADAPT_GAIN,
-    LAW_ADAPT_RATE,
-    LAW_ADAPTIVE,
-    LAW_BETA,
-    LAW_BIASED,
-    LAW_CODE,
-    LAW_COAST_TIME,
-    LAW_K,
-    LAW_RATE_TAU,
-    LAW_SIDE,
-    LAW_SIDE_POLICY,
-    LAW_THREAT_RATE,
-    LS_ACTIVE,
-    LS_BEARING,
-    LS_COUNT,
-    LS_RATE,
-    LS_SIDE,
-    LS_STAMP,
-    P_ADAPT_GAIN,
-    P_ADAPT_RATE,
-    P_BETA,
-    P_COAST_TIME,
-    P_K,
-    P_LAW,
-    P_RATE_TAU,
-    P_SIDE,
-    P_SIDE_POLICY,
-    P_THREAT_RATE,
-    SIDE_PASS_BEHIND,
-    SIDE_SHORTEST,
-)
 
 
 @njit(cache=True)
@@ -72,88 +41,74 @@ def paper_law(psi_r, lam, k, side):
     return -k * eta
 
 
-@njit(cache=True)
-def law_params(p):
-    """The law's parameter tuple (indices LAW_*) from the parameter vector: parameters only."""
-    return (
-        p[P_LAW], p[P_K], p[P_SIDE], p[P_SIDE_POLICY], p[P_BETA], p[P_ADAPT_GAIN], p[P_ADAPT_RATE],
-        p[P_COAST_TIME], p[P_RATE_TAU], p[P_THREAT_RATE],
-    )  # fmt: skip
+SIDE_FIXED = 0.0  # the law's configured side
+SIDE_SHORTEST = 1.0  # at activation, the side that needs the smaller turn
+SIDE_PASS_BEHIND = 2.0  # at activation, the side that passes behind the obstacle (sign of lambda_dot)
+
+# memory of the tangent family: side in use, 1 once a side is chosen for this activation, then the
+# bearing filter's state (see filter_bearing)
+TANGENT_MEMORY = (0.0, 0.0, -math.inf, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def initial_law_state(law):
-    """Memory of an LOS-only law before its first bearing (indices LS_*)."""
-    return (law[LAW_SIDE], 0.0, -math.inf, 0.0, 0.0, 0.0)
+def filter_bearing(bearing, stamp, last_stamp, last_bearing, rate, count, tau):
+    """Take in a bearing measured at time ``stamp`` (NaN or an old stamp: nothing new).
 
+    The bearing rate is a first-order filter (time constant ``tau`` [s]) of the finite differences.
 
-@njit(cache=True)
-def observe(bearing, stamp, state, law):
-    """Take in a bearing measured at time ``stamp`` (NaN: none); filter the bearing rate."""
-    if not (stamp > state[LS_STAMP]) or bearing != bearing:
-        return state
-    rate = state[LS_RATE]
-    count = state[LS_COUNT]
-    if count > 0.0:
-        gap = stamp - state[LS_STAMP]
-        raw = wrap_angle(bearing - state[LS_BEARING]) / gap
-        rate = raw if count == 1.0 else rate + gap / (law[LAW_RATE_TAU] + gap) * (raw - rate)
-    return (state[LS_SIDE], state[LS_ACTIVE], stamp, bearing, rate, count + 1.0)
-
-
-@njit(cache=True)
-def _bias(law, rate):
-    code = int(law[LAW_CODE])
-    if code == LAW_BIASED:
-        return law[LAW_BETA]
-    if code == LAW_ADAPTIVE:
-        return law[LAW_BETA] * (1.0 + law[LAW_ADAPT_GAIN] * math.exp(-abs(rate) / law[LAW_ADAPT_RATE]))
-    return 0.0
-
-
-@njit(cache=True)
-def los_command(t, psi_r, switch_on, state, law):
-    """LOS-only turn-rate command: (omega_ca [rad/s], new state).
-
-    Inputs are time, heading and the law's own memory of measured bearings (see :func:`observe`);
-    nothing else. The bearing is dead-reckoned from the last measurement with the filtered rate for at
-    most LAW_COAST_TIME; past that, or before any bearing, the command is 0 (hold heading). The side
-    is chosen when the switch turns on (fixed, shortest turn, or pass-behind from the sign of the
-    filtered bearing rate, which waits for a second bearing) and kept until it turns off.
+    Returns
+    -------
+    tuple
+        (stamp [s], bearing [rad], filtered bearing rate [rad/s], bearings received).
     """
-    if switch_on == 0.0:
-        return 0.0, (state[LS_SIDE], 0.0, state[LS_STAMP], state[LS_BEARING], state[LS_RATE], state[LS_COUNT])
-    age = t - state[LS_STAMP]
-    if state[LS_COUNT] == 0.0 or age > law[LAW_COAST_TIME]:
-        return 0.0, state
-    rate = state[LS_RATE]
-    lam = state[LS_BEARING]
+    if not (stamp > last_stamp) or bearing != bearing:
+        return last_stamp, last_bearing, rate, count
+    if count > 0.0:
+        gap = stamp - last_stamp
+        raw = wrap_angle(bearing - last_bearing) / gap
+        rate = raw if count == 1.0 else rate + gap / (tau + gap) * (raw - rate)
+    return stamp, bearing, rate, count + 1.0
+
+
+@njit(cache=True, inline="always")
+def tangent_step(t, psi_r, bearing, stamp, valid, active, memory, k, beta, boost, boost_rate, policy, side, tau):
+    """The tangent-flight family: omega_ca = -k (eta_s + s beta_eff), Eq. (7) for beta = 0.
+
+    The bearing is dead-reckoned from the last measurement with the filtered rate; with no valid
+    bearing the command is 0 (hold heading). The side s is chosen when ``active`` turns on (fixed:
+    ``side``; shortest turn; or pass-behind from the sign of the bearing rate, which waits for a
+    second bearing) and kept while it stays on. beta_eff = beta (1 + boost exp(-|lambda_dot| /
+    boost_rate)) raises the outward tilt on a near-constant bearing (boost = 0: beta).
+
+    Returns
+    -------
+    tuple
+        (omega_ca [rad/s], new memory; layout :data:`TANGENT_MEMORY`).
+    """
+    side_in_use, engaged, last_stamp, last_bearing, rate, count = memory
+    last_stamp, last_bearing, rate, count = filter_bearing(bearing, stamp, last_stamp, last_bearing, rate, count, tau)
+    if active == 0.0:
+        return 0.0, (side_in_use, 0.0, last_stamp, last_bearing, rate, count)
+    if count == 0.0 or valid == 0.0:
+        return 0.0, (side_in_use, engaged, last_stamp, last_bearing, rate, count)
+    age = t - last_stamp
+    lam = last_bearing
     if age > 0.0 and math.isfinite(lam + rate * age):
         lam = wrap_angle(lam + rate * age)
-    beta = _bias(law, rate)
-    side = state[LS_SIDE]
-    if state[LS_ACTIVE] == 0.0:
-        policy = int(law[LAW_SIDE_POLICY])
+    tilt = beta if boost == 0.0 else beta * (1.0 + boost * math.exp(-abs(rate) / boost_rate))
+    if engaged == 0.0:
         if policy == SIDE_PASS_BEHIND:
-            if state[LS_COUNT] < 2.0:
-                return 0.0, state  # wait for a second bearing: the side needs the bearing rate
-            side = 1.0 if rate >= 0.0 else -1.0
+            if count < 2.0:
+                return 0.0, (side_in_use, engaged, last_stamp, last_bearing, rate, count)
+            side_in_use = 1.0 if rate >= 0.0 else -1.0
         elif policy == SIDE_SHORTEST:
-            left = abs(wrap_angle(psi_r - (lam - HALF_PI)) + beta)
-            right = abs(wrap_angle(psi_r - (lam + HALF_PI)) - beta)
-            side = 1.0 if left <= right else -1.0
-    omega = paper_law(psi_r, lam, law[LAW_K], side) - law[LAW_K] * side * beta
-    return omega, (side, 1.0, state[LS_STAMP], state[LS_BEARING], rate, state[LS_COUNT])
-
-
-@njit(cache=True)
-def threat_confirmed(state, law):
-    """Bearing-rate threat test: True while the filtered |lambda_dot| is at most LAW_THREAT_RATE (a
-    constant bearing means a collision course), after three bearings; always True when the test is off."""
-    limit = law[LAW_THREAT_RATE]
-    if limit <= 0.0:
-        return True
-    return state[LS_COUNT] >= 3.0 and abs(state[LS_RATE]) <= limit
+            left = abs(wrap_angle(psi_r - (lam - HALF_PI)) + tilt)
+            right = abs(wrap_angle(psi_r - (lam + HALF_PI)) - tilt)
+            side_in_use = 1.0 if left <= right else -1.0
+        else:
+            side_in_use = side
+    omega = paper_law(psi_r, lam, k, side_in_use) - k * side_in_use * tilt
+    return omega, (side_in_use, 1.0, last_stamp, last_bearing, rate, count)
 
 
 @njit(cache=True)

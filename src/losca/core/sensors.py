@@ -12,52 +12,25 @@ import math
 
 from numba import njit
 
-from .geometry import wrap_angle
-from .layout import (
-    P_BURST,
-    P_DROPOUT,
-    P_FOCAL_PX,
-    P_FRAME_DT,
-    P_HALF_FOV,
-    P_LATENCY,
-    P_NOISE,
-    P_PAN_LIMIT,
-    P_R_ACQ,
-    P_R_REL,
-    P_SENSOR_BIAS,
-    P_SLEW_RATE,
-    SEN_BURST,
-    SEN_DROPOUT,
-    SEN_FRAME_DT,
-    SEN_HALF_FOV,
-    SEN_LATENCY,
-    SEN_NOISE,
-    SEN_BIAS,
-    SEN_FOCAL_PX,
-    SEN_PAN_LIMIT,
-    SEN_R_ACQ,
-    SEN_R_REL,
-    SEN_SLEW_RATE,
-)
+from .geometry import los_angle, wrap_angle
+from .layout import layout
 from .laws import saturate
 from .random import next_normal, next_uniform
 
 
-@njit(cache=True)
-def sensor_params(p):
-    """The sensor tuple (indices SEN_*) from the parameter vector."""
-    return (
-        p[P_NOISE], p[P_SENSOR_BIAS], p[P_FOCAL_PX], p[P_PAN_LIMIT], p[P_SLEW_RATE], p[P_HALF_FOV],
-        p[P_FRAME_DT], p[P_LATENCY], p[P_DROPOUT], p[P_BURST], p[P_R_ACQ], p[P_R_REL],
-    )  # fmt: skip
-
+SENSOR = layout(
+    "Sensor", "noise bias focal_px pan_limit slew_rate half_fov frame_dt latency dropout burst acquire_range release_range"
+)
+"""noise, bias [rad] (1 sigma, on the camera azimuth); focal_px (0: no quantisation); pan_limit [rad];
+slew_rate [rad/s]; half_fov [rad]; frame_dt [s] (0: every control step); latency [s]; dropout
+(stationary dropped fraction); burst (mean dropout burst [frames]); acquire_range, release_range [m]."""
 
 @njit(cache=True)
 def is_ideal(sen):
     """True when the sensor returns the exact bearing at every step while it tracks."""
     return (
-        sen[SEN_NOISE] == 0.0 and sen[SEN_BIAS] == 0.0 and sen[SEN_FOCAL_PX] == 0.0 and sen[SEN_FRAME_DT] == 0.0
-        and sen[SEN_LATENCY] == 0.0 and sen[SEN_DROPOUT] == 0.0 and sen[SEN_HALF_FOV] >= math.pi
+        sen[SENSOR.noise] == 0.0 and sen[SENSOR.bias] == 0.0 and sen[SENSOR.focal_px] == 0.0 and sen[SENSOR.frame_dt] == 0.0
+        and sen[SENSOR.latency] == 0.0 and sen[SENSOR.dropout] == 0.0 and sen[SENSOR.half_fov] >= math.pi
     )  # fmt: skip
 
 
@@ -80,17 +53,17 @@ def bearing_from_pixel(u, gimbal_pan, psi_r, focal_px):
 def track(tracked, gimbal, azimuth_body, d, sen):
     """Detection with range hysteresis and field of view: returns (tracked, gimbal pan).
 
-    Untracked, the camera acquires a target within the acquire range SEN_R_ACQ and within its field of
+    Untracked, the camera acquires a target within the acquire range SENSOR.acquire_range and within its field of
     regard (pan limit plus half field of view), pointing the gimbal at it; tracked, it loses the target
-    beyond the release range SEN_R_REL or out of the camera's field of view.
+    beyond the release range SENSOR.release_range or out of the camera's field of view.
     """
-    pan = sen[SEN_PAN_LIMIT]
-    half = sen[SEN_HALF_FOV]
+    pan = sen[SENSOR.pan_limit]
+    half = sen[SENSOR.half_fov]
     if tracked == 0.0:
-        if d <= sen[SEN_R_ACQ] and abs(azimuth_body) <= pan + half:
+        if d <= sen[SENSOR.acquire_range] and abs(azimuth_body) <= pan + half:
             return 1.0, saturate(azimuth_body, -pan, pan)
         return 0.0, gimbal
-    if d > sen[SEN_R_REL] or abs(wrap_angle(azimuth_body - gimbal)) > half:
+    if d > sen[SENSOR.release_range] or abs(wrap_angle(azimuth_body - gimbal)) > half:
         return 0.0, gimbal
     return 1.0, gimbal
 
@@ -98,9 +71,9 @@ def track(tracked, gimbal, azimuth_body, d, sen):
 @njit(cache=True)
 def slew(gimbal, azimuth_body, sen, dt):
     """Gimbal pan after one control period, rate-limited toward the target, within the pan limit."""
-    pan = sen[SEN_PAN_LIMIT]
+    pan = sen[SENSOR.pan_limit]
     target = saturate(azimuth_body, -pan, pan)
-    step = sen[SEN_SLEW_RATE] * dt
+    step = sen[SENSOR.slew_rate] * dt
     return gimbal + saturate(wrap_angle(target - gimbal), -step, step)
 
 
@@ -108,12 +81,12 @@ def slew(gimbal, azimuth_body, sen, dt):
 def frame(rng, bad, lam, psi_r, gimbal, sen):
     """One camera frame of a tracked target: (rng, bad, bearing or NaN when dropped).
 
-    Dropouts follow a two-state (Gilbert) chain whose stationary bad fraction is SEN_DROPOUT and whose
-    mean bad-burst length is SEN_BURST frames (1: independent dropouts).
+    Dropouts follow a two-state (Gilbert) chain whose stationary bad fraction is SENSOR.dropout and whose
+    mean bad-burst length is SENSOR.burst frames (1: independent dropouts).
     """
-    p = sen[SEN_DROPOUT]
+    p = sen[SENSOR.dropout]
     if p > 0.0:
-        burst = max(sen[SEN_BURST], 1.0)
+        burst = max(sen[SENSOR.burst], 1.0)
         rng, draw = next_uniform(rng)
         if bad == 0.0:
             bad = 1.0 if draw < p / (burst * (1.0 - p)) else 0.0
@@ -122,9 +95,62 @@ def frame(rng, bad, lam, psi_r, gimbal, sen):
         if bad != 0.0:
             return rng, bad, math.nan
     noise = 0.0
-    if sen[SEN_NOISE] > 0.0:
+    if sen[SENSOR.noise] > 0.0:
         rng, n = next_normal(rng)
-        noise = sen[SEN_NOISE] * n
-    azimuth = wrap_angle(lam - psi_r - gimbal) + sen[SEN_BIAS] + noise
-    u = pixel_from_azimuth(azimuth, sen[SEN_FOCAL_PX])
-    return rng, bad, bearing_from_pixel(u, gimbal, psi_r, sen[SEN_FOCAL_PX])
+        noise = sen[SENSOR.noise] * n
+    azimuth = wrap_angle(lam - psi_r - gimbal) + sen[SENSOR.bias] + noise
+    u = pixel_from_azimuth(azimuth, sen[SENSOR.focal_px])
+    return rng, bad, bearing_from_pixel(u, gimbal, psi_r, sen[SENSOR.focal_px])
+
+
+@njit(cache=True)
+def queue_depth(sen, dt):
+    """Slots the latency queue needs: every frame captured within one latency, and two to spare."""
+    if is_ideal(sen):
+        return 1
+    return int(math.ceil(sen[SENSOR.latency] / max(sen[SENSOR.frame_dt], dt))) + 2
+
+
+SENSOR_MEMORY = (0.0, 0.0, 0.0, 0.0, 0, 0, math.nan, -math.inf)
+"""tracked, gimbal pan [rad], dropout chain state, next frame time [s], queue head, queue length,
+delivered bearing [rad], its capture time [s] (-inf: none yet); the noise stream is carried apart."""
+
+
+@njit(cache=True, inline="always")
+def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, uses_bearing, sen, ideal, state, rng, queue_t, queue_b, queue_s):
+    """One control step of the sensor: detect, slew, capture a frame, deliver what the latency releases.
+
+    The true range ``d`` only decides whether a bearing exists (acquire/release ranges); it never
+    leaves this function. ``queue_*`` (length :func:`queue_depth`) hold captured bearings in flight.
+
+    Returns
+    -------
+    tuple
+        (new state, layout :data:`SENSOR_MEMORY`; new noise-stream state).
+    """
+    tracked, gimbal, bad, next_frame, head, length, bearing, stamp = state
+    depth = queue_t.shape[0]
+    if uses_bearing and (tracked != 0.0 or d <= sen[SENSOR.acquire_range]):
+        lam = los_angle(x_r, y_r, x_o, y_o)
+        azimuth = wrap_angle(lam - psi_r)
+        tracked, gimbal = track(tracked, gimbal, azimuth, d, sen)
+        if tracked != 0.0:
+            if ideal:
+                bearing, stamp = lam, t
+            else:
+                gimbal = slew(gimbal, azimuth, sen, dt)
+                if t >= next_frame:
+                    frame_dt = sen[SENSOR.frame_dt]
+                    next_frame = max(next_frame + frame_dt, t - frame_dt) if frame_dt > 0.0 else t
+                    rng, bad, measured = frame(rng, bad, lam, psi_r, gimbal, sen)
+                    if measured == measured and length < depth:
+                        slot = (head + length) % depth
+                        queue_t[slot] = t + sen[SENSOR.latency]
+                        queue_b[slot] = measured
+                        queue_s[slot] = t
+                        length += 1
+    while length > 0 and queue_t[head] <= t:
+        bearing, stamp = queue_b[head], queue_s[head]
+        head = (head + 1) % depth
+        length -= 1
+    return (tracked, gimbal, bad, next_frame, head, length, bearing, stamp), rng

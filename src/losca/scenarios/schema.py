@@ -7,33 +7,28 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from ..errors import ScenarioError
+from ..flight.laws import LawChoice, make_law
+from ..flight.sensors import SensorSpec, sensor_profile
+from ..spec import NonNegative, Positive, Spec, validate
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
-
-
-class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
-
-
-class SimulationSpec(_Spec):
+class SimulationSpec(Spec):
     """Horizon and controller rate."""
 
     horizon: Positive
     control_rate: Positive = 100.0
 
 
-class StraightTask(_Spec):
+class StraightTask(Spec):
     """Nominal flight at constant speed and constant turn rate (0: straight line)."""
 
     kind: Literal["straight"]
     turn_rate: float = 0.0
 
 
-class VirtualTargetTask(_Spec):
+class VirtualTargetTask(Spec):
     """Track a virtual target with the laws (14), (15)."""
 
     kind: Literal["virtual-target"]
@@ -48,7 +43,7 @@ class VirtualTargetTask(_Spec):
     turn_rate_max: Positive = 0.2
 
 
-class UavSpec(_Spec):
+class UavSpec(Spec):
     """The Dubins UAV, Eq. (1), with the bounds (4) and (13)."""
 
     x: float = 0.0
@@ -77,7 +72,7 @@ class UavSpec(_Spec):
         return self
 
 
-class Placement(_Spec):
+class Placement(Spec):
     """Obstacle placed relative to the UAV's unavoided path: at ``time`` it is ``range`` away along ``bearing``.
 
     ``heading = "min-miss"`` picks the heading that minimises the closest approach to the UAV's straight
@@ -90,7 +85,7 @@ class Placement(_Spec):
     heading: Union[float, Literal["min-miss"]] = "min-miss"
 
 
-class _PlacedObstacle(_Spec):
+class _PlacedObstacle(Spec):
     x: float | None = None
     y: float | None = None
     heading: float | None = None
@@ -119,12 +114,12 @@ class StraightObstacle(_PlacedObstacle):
     speed: NonNegative
 
 
-class TurnEntry(_Spec):
+class TurnEntry(Spec):
     time: NonNegative
     turn_rate: float
 
 
-class TurnScheduleObstacle(_Spec):
+class TurnScheduleObstacle(Spec):
     """Constant speed, piecewise-constant turn rate (each entry holds from its ``time`` on)."""
 
     kind: Literal["turn-schedule"]
@@ -142,7 +137,7 @@ class TurnScheduleObstacle(_Spec):
         return self
 
 
-class AttackerObstacle(_Spec):
+class AttackerObstacle(Spec):
     """The pursuer of Section 4.2: knows the UAV's position, not its heading."""
 
     kind: Literal["attacker"]
@@ -169,7 +164,7 @@ ObstacleSpec = Annotated[
 ]
 
 
-class TimeSwitch(_Spec):
+class TimeSwitch(Spec):
     """Avoidance on for t_on <= t < t_off; no t_off: latched."""
 
     kind: Literal["time"]
@@ -185,7 +180,7 @@ class TimeSwitch(_Spec):
         return self
 
 
-class DetectionSwitch(_Spec):
+class DetectionSwitch(Spec):
     """Binary detection: acquire at d <= acquire_range, release at d > release_range (unless latched)."""
 
     kind: Literal["detection"]
@@ -203,16 +198,55 @@ class DetectionSwitch(_Spec):
         return self
 
 
-class AvoidanceSpec(_Spec):
-    """The LOS-only avoidance law and its switch."""
+class AvoidanceSpec(Spec):
+    """The avoidance law (a registered name and its parameters), the bearing sensor (a profile name or
+    a sensor table) and how long a bearing stays valid after its capture (``coast_time`` [s], plus
+    the sensor's own frame period and latency). ``threat_rate`` [rad/s] > 0 counts a detection only
+    while the filtered |lambda_dot| is at most it (a near-constant bearing). The same block in scenario
+    files and campaign specs."""
 
-    law: Literal["paper", "paper-mirrored"] = "paper"
-    k: Positive = 1.1
+    law: str = "paper"
+    params: dict[str, Union[float, str]] = {}
+    sensor: Union[str, SensorSpec] = "ideal"
     coast_time: NonNegative = 1.0
+    threat_rate: NonNegative = 0.0
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_form(cls, data):
+        if isinstance(data, dict) and "k" in data:
+            raise ValueError(
+                f"avoidance.k is the old form: write law = \"{data.get('law', 'paper')}\" and params = {{ k = {data['k']!r} }} under [avoidance]"
+            )
+        return data
+
+    @model_validator(mode="after")
+    def _known(self):
+        try:
+            make_law(self.law, **self.params)
+            sensor_profile(self.sensor)
+        except ScenarioError as exc:
+            raise ValueError(f"avoidance: {exc}") from None
+        return self
+
+    @property
+    def law_choice(self) -> LawChoice:
+        """The validated law."""
+        return make_law(self.law, **self.params)
+
+    @property
+    def sensor_spec(self) -> SensorSpec:
+        """The sensor (a profile resolved)."""
+        return sensor_profile(self.sensor)
+
+
+class ScenarioAvoidance(AvoidanceSpec):
+    """A scenario's avoidance: the common block plus the switch (by time, or by detection)."""
+
     switch: Annotated[Union[TimeSwitch, DetectionSwitch], Field(discriminator="kind")]
 
 
-class Scenario(_Spec):
+class Scenario(Spec):
     """One encounter: simulation settings, UAV, obstacle, avoidance."""
 
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
@@ -222,7 +256,7 @@ class Scenario(_Spec):
     simulation: SimulationSpec
     uav: UavSpec
     obstacle: ObstacleSpec
-    avoidance: AvoidanceSpec
+    avoidance: ScenarioAvoidance
 
     @model_validator(mode="after")
     def _grid(self) -> Scenario:
@@ -242,52 +276,6 @@ class Scenario(_Spec):
                     f" (got {at.time:g} s)"
                 )
         return self
-
-
-_TAGS = {
-    "straight", "virtual-target", "static", "turn-schedule", "attacker", "time", "detection",
-    "random-turns", "pursuer", "constant", "uniform", "normal",
-}  # fmt: skip
-_PREFIX = "Value error, "
-
-
-def _location(error: dict) -> str:
-    parts = [str(p) for p in error["loc"] if p not in _TAGS and p not in ("float", "int", "bool", "str") and "[" not in str(p)]
-    return ".".join(parts)
-
-
-def _constraint(error: dict) -> str:
-    kind = error["type"]
-    if kind == "string_pattern_mismatch":
-        return f"must match {error['ctx']['pattern']} (a lowercase name ending in a version, like 'my-case-v1')"
-    message = error["msg"].replace("Input should be", "must be")
-    return message[0].lower() + message[1:]
-
-
-def _describe(errors: list[dict]) -> str:
-    first = errors[0]
-    loc = _location(first)
-    kind = first["type"]
-    if kind == "value_error":
-        return first["msg"].removeprefix(_PREFIX)
-    if kind == "extra_forbidden":
-        return f"{loc}: unknown key (got {first['input']!r})"
-    if kind == "missing":
-        return f"{loc}: required key is missing"
-    if kind == "union_tag_invalid":
-        return f"{loc}.kind must be one of {first['ctx']['expected_tags']} (got {first['ctx']['tag']!r})"
-    if kind == "union_tag_not_found":
-        return f"{loc}.kind: required key is missing"
-    alternatives = [_constraint(e) for e in errors if _location(e) == loc]
-    return f"{loc} {' or '.join(dict.fromkeys(alternatives))} (got {first['input']!r})"
-
-
-def validate(model: type[BaseModel], data: dict, source: str):
-    """Validate a parsed TOML document against ``model``; raise :class:`ScenarioError` with one line."""
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        raise ScenarioError(f"{source}: {_describe(exc.errors(include_url=False))}") from None
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:

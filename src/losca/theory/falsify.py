@@ -19,8 +19,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .certificate import Certificate, CertificateInputs, certify
-from .core.lyapunov import boundary_rate, grid_max_rate
-from .errors import ParameterError
+from ..core.lyapunov import boundary_rate, grid_max_rate
+from ..errors import ParameterError
 
 __all__ = ["Counterexample", "Falsification", "boundary_max_rate", "falsify"]
 

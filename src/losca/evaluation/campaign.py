@@ -18,17 +18,17 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import __version__
+from .. import __version__
+from ..errors import LoscaError, ParameterError
+from ..flight.engine import available_threads, run_batch
+from ..jsonio import write_json
+from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, draw_encounters, lower
-from .engine import available_threads, run_batch
-from .errors import LoscaError, ParameterError
-from .jsonio import write_json
 from .metrics import ContributionCounts, risk_estimate
 
 __all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
 
-SHARD_FORMAT = "losca-shard-1"
-BOOTSTRAP_KEY = 0xB007
+SHARD_FORMAT = "losca-shard-2"
 ARMS = ("with", "without")
 MIN_DISTANCE_EDGES = np.concatenate([[0.0], np.geomspace(0.01, 1e5, 1401)])
 
@@ -54,6 +54,7 @@ class CampaignPlan:
     def manifest(self) -> dict:
         return {
             "format": SHARD_FORMAT,
+            "losca": __version__,
             "spec": self.spec.model_dump(mode="json"),
             "n": self.n,
             "seed": self.seed,
@@ -76,7 +77,7 @@ def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
 def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int, threads: int | None = None) -> dict:
     """Draw and fly one shard, both arms on the same draws. Columns as numpy arrays."""
     spec = CampaignSpec.model_validate_json(spec_json)
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
+    rng = generator(seed, index)
     draws = draw_encounters(spec, rng, start, count)
     columns = draws.columns()
     for arm, avoidance in zip(ARMS, (True, False)):
@@ -194,7 +195,7 @@ class _Accumulator:
 
 
 def _bootstrap_rng(seed: int, *key: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(BOOTSTRAP_KEY, *key)))
+    return generator(seed, BOOTSTRAP_KEY, *key)
 
 
 def _bin_rows(groups, edges, seed: int, key: int) -> list[dict]:
@@ -258,6 +259,14 @@ def _prepare_folder(plan: CampaignPlan, out: Path, resume: bool) -> None:
             raise LoscaError(f"{manifest_path} is unreadable ({exc}); remove the folder or choose another --out") from None
         if not resume:
             raise LoscaError(f"{out} already holds a campaign; pass --resume to continue it, or choose another --out")
+        if not isinstance(found, dict):
+            raise LoscaError(f"{manifest_path} does not hold a campaign manifest; remove the folder or choose another --out")
+        if found.get("losca") != __version__ or found.get("manifest", {}).get("format") != SHARD_FORMAT:
+            raise LoscaError(
+                f"cannot resume in {out}: its shards were made by losca {found.get('losca')!r} "
+                f"(format {found.get('manifest', {}).get('format')!r}), this is losca {__version__} ({SHARD_FORMAT}); "
+                "results may differ between versions: choose another --out"
+            )
         if found.get("fingerprint") != plan.fingerprint:
             theirs = f"spec {found.get('manifest', {}).get('spec', {}).get('id')!r}, seed {found.get('manifest', {}).get('seed')}, n {found.get('manifest', {}).get('n')}"
             raise LoscaError(
@@ -402,18 +411,3 @@ def report_markdown(summary: dict) -> str:
             )
         lines.append("")
     return "\n".join(lines)
-
-
-def write_report(result: CampaignResult) -> list[Path]:
-    """Write tables.md and the figures (risk ratio by speed, minimum-distance CDF) next to summary.json."""
-    from . import plots
-
-    out = result.out
-    tables = out / "tables.md"
-    tables.write_text(report_markdown(result.summary) + "\n", encoding="utf-8")
-    return [
-        out / "summary.json",
-        tables,
-        plots.campaign_risk_by_speed(result.summary, out / "risk_ratio_by_speed.png"),
-        plots.campaign_min_distance_cdf(result.summary, out / "min_distance_cdf.png"),
-    ]

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .certificate import Certificate, CertificateInputs, certify
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["Design", "DesignResult", "design_search"]
 

@@ -19,21 +19,22 @@ import numpy as np
 from pydantic import Field, model_validator
 from scipy.stats import truncnorm
 
-from .core import layout as L
-from .core.engine import simulate_kernel
-from .core.geometry import wrap_angle
-from .core.kinematics import propagate_arc
-from .errors import ScenarioError
-from .laws import LawChoice, apply_law, make_law
-from .sensors import SensorSpec, apply_sensor, sensor_profile
-from .scenarios import load_document
-from .scenarios.schema import NonNegative, Positive, SimulationSpec, UavSpec, _Spec, validate
-from .sim import base_parameters
+from ..core import engine as K
+from ..core import switching
+from ..core.geometry import wrap_angle
+from ..core.kinematics import propagate_arc
+from ..flight.engine import Batch, fly
+from ..flight.laws import LawChoice
+from ..flight.lowering import guidance_rows, initial_states, obstacle_rows, run_rows, uav_rows
+from ..flight.sensors import SensorSpec
+from ..scenarios import load_document
+from ..scenarios.schema import AvoidanceSpec, SimulationSpec, UavSpec
+from ..spec import NonNegative, Positive, Spec, validate
 
-__all__ = ["CampaignSpec", "EncounterBatch", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
+__all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
 
 
-class Constant(_Spec):
+class Constant(Spec):
     kind: Literal["constant"]
     value: float
 
@@ -44,7 +45,7 @@ class Constant(_Spec):
         return self.value, self.value
 
 
-class Uniform(_Spec):
+class Uniform(Spec):
     kind: Literal["uniform"]
     low: float
     high: float
@@ -62,7 +63,7 @@ class Uniform(_Spec):
         return self.low, self.high
 
 
-class Normal(_Spec):
+class Normal(Spec):
     """Normal distribution truncated to [low, high]."""
 
     kind: Literal["normal"]
@@ -70,7 +71,7 @@ class Normal(_Spec):
     std: Positive
     low: float = -math.inf
     high: float = math.inf
-    model_config = _Spec.model_config | {"allow_inf_nan": True}
+    model_config = Spec.model_config | {"allow_inf_nan": True}
 
     @model_validator(mode="after")
     def _order(self) -> Normal:
@@ -91,7 +92,7 @@ class Normal(_Spec):
 Distribution = Annotated[Union[Constant, Uniform, Normal], Field(discriminator="kind")]
 
 
-class EncounterSpec(_Spec):
+class EncounterSpec(Spec):
     """Distributions of the unavoided encounter's CPA parameters and of the detection range."""
 
     time_to_cpa: Distribution
@@ -109,11 +110,11 @@ class EncounterSpec(_Spec):
         return self
 
 
-class StraightBehaviour(_Spec):
+class StraightBehaviour(Spec):
     kind: Literal["straight"]
 
 
-class RandomTurnsBehaviour(_Spec):
+class RandomTurnsBehaviour(Spec):
     """Piecewise-constant turns: ``segments`` turns, each held for a drawn duration, from a drawn start time."""
 
     kind: Literal["random-turns"]
@@ -129,7 +130,7 @@ class RandomTurnsBehaviour(_Spec):
         return self
 
 
-class PursuerBehaviour(_Spec):
+class PursuerBehaviour(Spec):
     """The attacker laws of Section 4.2; the drawn obstacle speed is its speed ceiling."""
 
     kind: Literal["pursuer"]
@@ -147,39 +148,17 @@ class CampaignSimulation(SimulationSpec):
     collision_distance: NonNegative = 0.0
 
 
-class CampaignAvoidance(_Spec):
-    """The law (a name from :data:`losca.laws.LAWS` and its parameters), the sensor, and the switch:
-    on at the first bearing within the drawn detection range (optionally only on a near-constant
-    bearing), latched or released once no bearing has come for ``coast_time`` (the sensor loses the
-    target beyond ``release_factor`` times the detection range)."""
+class CampaignAvoidance(AvoidanceSpec):
+    """The ``[avoidance]`` block of scenarios (law, params, sensor, coast_time, threat_rate) with the
+    campaign's switch: on at the first valid bearing within the drawn detection range, latched or
+    released once no bearing is valid (the sensor loses the target beyond ``release_factor`` times the
+    detection range)."""
 
-    law: str = "paper"
-    params: dict[str, Union[float, str]] = {}
-    sensor: Union[str, SensorSpec] = "ideal"
     latched: bool = True
     release_factor: float = Field(default=1.0, ge=1.0, allow_inf_nan=False)
-    coast_time: NonNegative = 1.0
-    threat_rate: NonNegative = 0.0
-
-    @model_validator(mode="after")
-    def _known(self) -> CampaignAvoidance:
-        try:
-            make_law(self.law, **self.params)
-            sensor_profile(self.sensor)
-        except ScenarioError as exc:
-            raise ValueError(f"avoidance: {exc}") from None
-        return self
-
-    @property
-    def law_choice(self) -> LawChoice:
-        return make_law(self.law, **self.params)
-
-    @property
-    def sensor_spec(self) -> SensorSpec:
-        return sensor_profile(self.sensor)
 
 
-class Bins(_Spec):
+class Bins(Spec):
     obstacle_speed: list[float] = Field(default=[0.0, 8.0, 16.0, 24.0, 32.0], min_length=2)
     detection_range: list[float] = Field(default=[500.0, 1000.0, 1500.0, 2000.0], min_length=2)
 
@@ -192,7 +171,7 @@ class Bins(_Spec):
         return self
 
 
-class CampaignSpec(_Spec):
+class CampaignSpec(Spec):
     """A campaign: the UAV and its law, the encounter distributions, the obstacle behaviour."""
 
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
@@ -226,7 +205,7 @@ def campaign_from_dict(data: dict, source: str = "<dict>") -> CampaignSpec:
 
 
 def builtin_campaign_ids() -> list[str]:
-    from .scenarios import _builtin_files
+    from ..scenarios import _builtin_files
 
     return sorted(_builtin_files("campaigns"))
 
@@ -290,40 +269,19 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
     )
 
 
-@dataclass(frozen=True, eq=False)
-class EncounterBatch:
-    """Kernel arrays for N encounters, one arm (with or without avoidance)."""
-
-    x0: np.ndarray  # (N, NX)
-    p: np.ndarray  # (N, NP)
-    schedule_t: np.ndarray  # (N, M)
-    schedule_w: np.ndarray
-    n_steps: int
-    seeds: np.ndarray  # (N,) uint64: each encounter's sensor stream
-
-    def rows(self, which) -> EncounterBatch:
-        """The encounters ``which`` (a slice or index array) of this batch."""
-        return EncounterBatch(
-            self.x0[which], self.p[which], self.schedule_t[which], self.schedule_w[which], self.n_steps, self.seeds[which]
-        )
-
-
 def _nominal_record(spec: CampaignSpec) -> tuple[np.ndarray, float]:
-    p = base_parameters(spec.uav, spec.simulation.control_rate, None, 0.0)
-    p[L.P_OBSTACLE] = L.OBSTACLE_STATIC
-    x0 = np.zeros(L.NX)
-    x0[L.X_XR], x0[L.X_YR], x0[L.X_PSIR] = spec.uav.x, spec.uav.y, spec.uav.heading
-    x0[L.X_XO] = x0[L.X_YO] = 1e12
-    if spec.uav.task.kind == "virtual-target":
-        task = spec.uav.task
-        x0[L.X_XVT], x0[L.X_YVT], x0[L.X_PSIVT] = task.x, task.y, task.heading
-    record = np.empty((spec.n_steps + 1, L.NR))
-    empty = np.empty(0)
-    simulate_kernel(x0, p, empty, empty, spec.n_steps, 0.0, np.uint64(0), record, np.empty(L.NS))
-    return record, float(p[L.P_DT])
+    """The UAV's unavoided nominal task over the horizon, recorded (the obstacle static, far away)."""
+    uav, state, path = uav_rows(spec.uav, 1)
+    guidance = guidance_rows(None, 1, switch=None)
+    x0 = initial_states({**state, "x_o": 1e12, "y_o": 1e12}, 1)
+    batch = Batch(
+        guidance.law, x0, run_rows(spec.simulation.control_rate, path, 1), uav, obstacle_rows(K.OBSTACLE_STATIC, 1),
+        guidance.switch, guidance.sensor, guidance.params, np.zeros((1, 0)), np.zeros((1, 0)), spec.n_steps, np.zeros(1, dtype=np.uint64),
+    )  # fmt: skip
+    return fly(batch, threads=1, record=True).records[0], 1.0 / spec.simulation.control_rate
 
 
-_COL = {name: k for k, name in enumerate(L.RECORD_COLUMNS)}
+_COL = {name: k for k, name in enumerate(K.RECORD_COLUMNS)}
 
 
 def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
@@ -343,41 +301,33 @@ def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
 
 def lower(
     spec: CampaignSpec, draws: EncounterDraws, avoidance: bool, law: LawChoice | None = None, sensor: SensorSpec | None = None
-) -> EncounterBatch:
-    """Kernel arrays for ``draws`` flown with (``avoidance=True``) or without avoidance; ``law`` and
-    ``sensor`` override the spec's."""
+) -> Batch:
+    """The batch of ``draws`` flown with (``avoidance=True``) or without avoidance; ``law`` and
+    ``sensor`` override the spec's. Lowered by the same functions as a scenario
+    (:mod:`losca.flight.lowering`)."""
     n = draws.index.shape[0]
-    p = np.tile(base_parameters(spec.uav, spec.simulation.control_rate, None, 0.0), (n, 1))
-    if avoidance:
-        avo = spec.avoidance
-        apply_law(p, law or avo.law_choice)
-        apply_sensor(p, sensor or avo.sensor_spec, avo.coast_time)
-        p[:, L.P_THREAT_RATE] = avo.threat_rate
-        p[:, L.P_SWITCH] = L.SWITCH_DETECTION
-        p[:, L.P_R_ACQ] = draws.detection_range
-        p[:, L.P_R_REL] = draws.detection_range * avo.release_factor
-        p[:, L.P_LATCHED] = 1.0 if avo.latched else 0.0
-        if (law or avo.law_choice).info.code == L.LAW_NONE:
-            p[:, L.P_SWITCH] = L.SWITCH_NEVER
+    avo = spec.avoidance
+    uav, state, path = uav_rows(spec.uav, n)
+    switch = {"mode": switching.DETECTION, "t_on": 0.0, "t_off": 0.0, "latched": 1.0 if avo.latched else 0.0}
+    guidance = guidance_rows(
+        avo if avoidance else None, n, switch=switch, acquire_range=draws.detection_range,
+        release_range=draws.detection_range * avo.release_factor, law=law, sensor=sensor,
+    )  # fmt: skip
     behaviour = spec.obstacle
-    p[:, L.P_VO] = draws.obstacle_speed
     if behaviour.kind == "pursuer":
-        p[:, L.P_OBSTACLE] = L.OBSTACLE_ATTACKER
-        p[:, L.P_VO_MAX] = draws.obstacle_speed
-        p[:, L.P_VO_MIN] = np.minimum(behaviour.speed_min, draws.obstacle_speed)
-        p[:, L.P_BO] = behaviour.turn_rate_max
-        p[:, L.P_ETA_VO] = behaviour.eta_v
-        p[:, L.P_ETA_WO] = behaviour.eta_omega
-    elif behaviour.kind == "random-turns":
-        p[:, L.P_OBSTACLE] = L.OBSTACLE_TURN_SCHEDULE
+        obstacle = obstacle_rows(
+            K.OBSTACLE_ATTACKER, n, speed=draws.obstacle_speed, speed_min=np.minimum(behaviour.speed_min, draws.obstacle_speed),
+            speed_max=draws.obstacle_speed, turn_rate_max=behaviour.turn_rate_max, eta_v=behaviour.eta_v, eta_omega=behaviour.eta_omega,
+        )  # fmt: skip
     else:
-        p[:, L.P_OBSTACLE] = L.OBSTACLE_STRAIGHT
+        kind = K.OBSTACLE_TURN_SCHEDULE if behaviour.kind == "random-turns" else K.OBSTACLE_STRAIGHT
+        obstacle = obstacle_rows(kind, n, speed=draws.obstacle_speed)
     sim = spec.simulation
+    stop = {"stop_distance": sim.collision_distance}
     if sim.early_stop and behaviour.kind != "pursuer":
-        p[:, L.P_STOP_RANGE] = draws.detection_range * spec.avoidance.release_factor
         last_turn = draws.schedule_t[:, -1] if draws.schedule_t.shape[1] else 0.0
-        p[:, L.P_STOP_AFTER] = np.maximum(draws.time_to_cpa, last_turn)
-    p[:, L.P_STOP_DISTANCE] = sim.collision_distance
+        stop.update(stop_range=draws.detection_range * avo.release_factor, stop_after=np.maximum(draws.time_to_cpa, last_turn))
+    run = run_rows(sim.control_rate, path, n, **stop)
 
     at_cpa = nominal_states(spec, draws.time_to_cpa)
     psi_r = at_cpa[:, 2]
@@ -392,12 +342,8 @@ def lower(
     left = np.column_stack([-rel[:, 1], rel[:, 0]]) / np.where(norm > 0, norm, 1.0)[:, None]
     at_cpa_o = at_cpa[:, :2] + draws.miss_distance[:, None] * left
     start_o = at_cpa_o - v_o * draws.time_to_cpa[:, None]
-
-    x0 = np.zeros((n, L.NX))
-    x0[:, L.X_XR], x0[:, L.X_YR], x0[:, L.X_PSIR] = spec.uav.x, spec.uav.y, spec.uav.heading
-    if spec.uav.task.kind == "virtual-target":
-        task = spec.uav.task
-        x0[:, L.X_XVT], x0[:, L.X_YVT], x0[:, L.X_PSIVT] = task.x, task.y, task.heading
-    x0[:, L.X_XO], x0[:, L.X_YO], x0[:, L.X_PSIO] = start_o[:, 0], start_o[:, 1], psi_o
-    return EncounterBatch(x0, p, draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds)
-
+    x0 = initial_states({**state, "x_o": start_o[:, 0], "y_o": start_o[:, 1], "psi_o": psi_o}, n)
+    return Batch(
+        guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
+        draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds,
+    )

@@ -10,13 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .campaign import BOOTSTRAP_KEY
+from ..errors import ParameterError
+from ..flight.engine import run_batch
+from ..flight.laws import LawChoice
+from ..flight.sensors import SensorSpec
+from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, draw_encounters, lower
-from .engine import run_batch
-from .errors import ParameterError
-from .laws import LawChoice
 from .metrics import ContributionCounts, risk_estimate
-from .sensors import SensorSpec
 
 __all__ = ["LawResult", "compare_laws"]
 
@@ -45,11 +45,11 @@ def compare_laws(
         raise ParameterError(f"n must be an integer >= 1 (got {n})")
     sums = {law.label: _Sums() for law in laws}
     if len(sums) != len(laws):
-        raise ParameterError("--laws names the same law twice")
+        raise ParameterError("laws names the same law twice (with the same parameters)")
     size = spec.shard_size
     for j in range((n + size - 1) // size):
         count = min(size, n - j * size)
-        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(j,)))
+        rng = generator(seed, j)
         draws = draw_encounters(spec, rng, j * size, count)
         without = run_batch(lower(spec, draws, False), threads).min_distance < spec.nmac_distance
         for law in laws:
@@ -64,7 +64,7 @@ def compare_laws(
     out = []
     for k, law in enumerate(laws):
         s = sums[law.label]
-        risk = risk_estimate(s.counts, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(BOOTSTRAP_KEY, 3, k))))
+        risk = risk_estimate(s.counts, generator(seed, BOOTSTRAP_KEY, 3, k))
         summary = {
             **risk.to_dict(),
             "full_info": law.info.full_info,

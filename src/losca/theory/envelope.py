@@ -19,8 +19,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .certificate import CertificateInputs, certify
-from .encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
-from .engine import run_batch
+from ..evaluation.encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
+from ..flight.engine import run_batch
 from .falsify import falsify
 
 __all__ = ["REGIONS", "Envelope", "compute_envelope", "empirical_speed_limit", "empirical_worst_case"]
@@ -73,9 +73,10 @@ def _encounter_spec(horizon: float):
     return campaign_from_dict(data)
 
 
-def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 72) -> np.ndarray:
+def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 72, law=None, sensor=None) -> np.ndarray:
     """Smallest minimum distance over relative headings, per (R, V_o), with the LOS law and latched
-    detection at R. The obstacle is on an exact collision course whose CPA lies far enough ahead that
+    detection at R (``law`` / ``sensor``: a :class:`~losca.flight.laws.LawChoice` / sensor overriding the
+    paper law and the ideal sensor). The obstacle is on an exact collision course whose CPA lies far enough ahead that
     the detector acquires at range R (as a camera would, not already inside it)."""
     uav_speed = 23.0
     rel = np.linspace(-math.pi, math.pi, headings, endpoint=False)
@@ -98,7 +99,7 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
         schedule_w=np.zeros((n, 0)),
         seeds=np.zeros(n, dtype=np.uint64),
     )
-    result = run_batch(lower(spec, draws, avoidance=True))
+    result = run_batch(lower(spec, draws, avoidance=True, law=law, sensor=sensor))
     return result.min_distance.reshape(rr.shape).min(axis=2)
 
 
@@ -109,6 +110,8 @@ def compute_envelope(
     eta0: float = 0.2,
     headings: int = 72,
     turn_rate_max: float = 0.2,
+    law=None,
+    sensor=None,
 ) -> Envelope:
     base = replace(inputs or CertificateInputs(), eta0=eta0)
     radii = np.geomspace(100.0, 5000.0, 18) if radii is None else np.asarray(radii, float)
@@ -123,16 +126,16 @@ def compute_envelope(
             regions["strict"][i, j] = strict.holds
             others = all(c.holds for name, c in strict.conditions.items() if name != "(11)")
             regions["numerical"][i, j] = others and numerical is not None and speed <= numerical
-    worst = empirical_worst_case(radii, speeds, headings)
+    worst = empirical_worst_case(radii, speeds, headings, law, sensor)
     regions["empirical"] = worst >= base.dsf
     return Envelope(radii, speeds, regions, worst, base.dsf, eta0, numerical)
 
 
-def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = 32.0) -> float:
+def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = 32.0, law=None, sensor=None) -> float:
     """Largest V_o (to ``tolerance``) below which every tested speed keeps the worst heading's minimum
     distance at least d_sf = 50 m, for detection at ``radius``: a 0.5 m/s scan, then bisection."""
     scan = np.arange(0.0, top + 1e-9, 0.5)
-    worst = empirical_worst_case(np.array([radius]), scan, headings)[0]
+    worst = empirical_worst_case(np.array([radius]), scan, headings, law, sensor)[0]
     unsafe = np.flatnonzero(worst < 50.0)
     if unsafe.size == 0:
         return top
@@ -141,7 +144,7 @@ def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float =
     lo, hi = scan[unsafe[0] - 1], scan[unsafe[0]]
     while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
-        if empirical_worst_case(np.array([radius]), np.array([mid]), headings)[0, 0] >= 50.0:
+        if empirical_worst_case(np.array([radius]), np.array([mid]), headings, law, sensor)[0, 0] >= 50.0:
             lo = mid
         else:
             hi = mid

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .sim import SimulationResult  # noqa: E402
+from ..flight.sim import SimulationResult  # noqa: E402
 
 UAV_COLOUR, OBSTACLE_COLOUR, TARGET_COLOUR, SWITCH_COLOUR = "tab:blue", "tab:red", "0.35", "tab:green"
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .jsonio import write_json
-from .certificate import Certificate, CertificateInputs, certify
-from .scenarios import load_scenario
-from .scenarios.schema import Scenario
-from .sim import SimulationResult, simulate
+from ..jsonio import write_json
+from ..theory.certificate import Certificate, CertificateInputs, certify
+from ..scenarios import load_scenario
+from ..scenarios.schema import Scenario
+from ..flight.sim import SimulationResult, simulate
 
 __all__ = ["Claim", "Reproduction", "reproduce", "PAPER_OBSTACLE_SPEEDS"]
 

@@ -22,15 +22,15 @@ import math
 import numpy as np
 from pydantic import Field, model_validator
 
-from .core import layout as L
-from .core.sensors import bearing_from_pixel, pixel_from_azimuth
-from .errors import ScenarioError
-from .scenarios.schema import NonNegative, Positive, _Spec
+from ..core.layout import pack
+from ..core.sensors import SENSOR, bearing_from_pixel, pixel_from_azimuth
+from ..errors import ScenarioError
+from ..spec import NonNegative, Positive, Spec
 
-__all__ = ["PROFILES", "SensorSpec", "apply_sensor", "bearing_from_pixel", "pixel_from_azimuth", "sensor_profile"]
+__all__ = ["PROFILES", "SensorSpec", "bearing_from_pixel", "pixel_from_azimuth", "sensor_profile", "sensor_rows"]
 
 
-class SensorSpec(_Spec):
+class SensorSpec(Spec):
     """A bearing sensor (angles in degrees here, SI inside)."""
 
     name: str = "custom"
@@ -78,6 +78,7 @@ PROFILES = {
 
 
 def sensor_profile(name: str | SensorSpec) -> SensorSpec:
+    """A built-in profile by name (``ideal``, ``camera-good``, ``camera-poor``), or ``name`` itself."""
     if isinstance(name, SensorSpec):
         return name
     if name not in PROFILES:
@@ -85,16 +86,23 @@ def sensor_profile(name: str | SensorSpec) -> SensorSpec:
     return PROFILES[name]
 
 
-def apply_sensor(p: np.ndarray, sensor: SensorSpec, coast_time: float) -> None:
-    """Write ``sensor`` into the parameter rows ``p`` (1-D or 2-D), with the law's coast allowance."""
-    p[..., L.P_NOISE] = math.radians(sensor.noise_deg)
-    p[..., L.P_SENSOR_BIAS] = math.radians(sensor.bias_deg)
-    p[..., L.P_FOCAL_PX] = sensor.focal_px
-    p[..., L.P_HALF_FOV] = math.radians(sensor.half_fov_deg)
-    p[..., L.P_PAN_LIMIT] = math.radians(sensor.pan_limit_deg)
-    p[..., L.P_SLEW_RATE] = math.inf if sensor.slew_rate_deg_s is None else math.radians(sensor.slew_rate_deg_s)
-    p[..., L.P_FRAME_DT] = 0.0 if sensor.frame_rate_hz is None else 1.0 / sensor.frame_rate_hz
-    p[..., L.P_LATENCY] = sensor.latency_s
-    p[..., L.P_DROPOUT] = sensor.dropout
-    p[..., L.P_BURST] = sensor.burst_length
-    p[..., L.P_COAST_TIME] = coast_time + sensor.delay
+def sensor_rows(sensor: SensorSpec, acquire_range, release_range) -> np.ndarray:
+    """Kernel rows (layout :data:`~losca.core.sensors.SENSOR`) of ``sensor`` with the detector's
+    acquire and release ranges [m] (scalars or one per encounter)."""
+    return pack(
+        SENSOR,
+        {
+            "noise": math.radians(sensor.noise_deg),
+            "bias": math.radians(sensor.bias_deg),
+            "focal_px": sensor.focal_px,
+            "pan_limit": math.radians(sensor.pan_limit_deg),
+            "slew_rate": math.inf if sensor.slew_rate_deg_s is None else math.radians(sensor.slew_rate_deg_s),
+            "half_fov": math.radians(sensor.half_fov_deg),
+            "frame_dt": 0.0 if sensor.frame_rate_hz is None else 1.0 / sensor.frame_rate_hz,
+            "latency": sensor.latency_s,
+            "dropout": sensor.dropout,
+            "burst": sensor.burst_length,
+            "acquire_range": acquire_range,
+            "release_range": release_range,
+        },
+    )

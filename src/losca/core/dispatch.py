@@ -1,0 +1,101 @@
+"""How the kernels reach a law: by a key, resolved at compile time.
+
+The kernels take the law's key (``"name@digest"``) as a string argument and force it to a literal,
+so numba compiles (and caches on disk) one specialised kernel per law, with the law's command inlined
+into the step: no run-time dispatch. :data:`KERNEL_LAWS` maps each key to what the kernel needs; the
+registry in :mod:`losca.flight.laws` fills it. The digest covers the law's source, so an edited law
+gets a new key and a fresh compilation instead of a stale cached kernel.
+
+The two call forms are the two kinds of law, and the signature is what makes a law LOS-only:
+
+- ``los``: ``command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory)``
+- ``full-info``: ``command(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obstacle_vy,
+  active, params, memory)`` (the TRUE relative position and obstacle velocity)
+
+Both return ``(omega_ca [rad/s], new memory)``.
+"""
+
+import math
+from dataclasses import dataclass
+
+from numba import types
+from numba.extending import overload
+from numba.np.unsafe.ndarray import to_fixed_tuple
+
+LOS = "los"
+FULL_INFO = "full-info"
+
+
+@dataclass(frozen=True)
+class KernelLaw:
+    """What the kernel needs of a law: its command, call form, parameter count and initial memory."""
+
+    command: object
+    kind: str
+    n_params: int
+    memory: tuple
+
+
+KERNEL_LAWS: dict[str, KernelLaw] = {}
+
+
+def _resolve(key) -> KernelLaw | None:
+    if not isinstance(key, types.StringLiteral):
+        return None
+    return KERNEL_LAWS[key.literal_value]
+
+
+def law_command(key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
+    """The law's command in its own call form (resolved at compile time from the literal ``key``)."""
+
+
+def law_parameters(key, row):
+    """The law's parameter row as the fixed-length tuple its command takes."""
+
+
+def law_memory(key):
+    """The law's initial memory tuple."""
+
+
+@overload(law_command, inline="always")
+def _law_command(key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
+    law = _resolve(key)
+    if law is None:
+        return None
+    command = law.command
+    if law.kind == LOS:
+
+        def los(key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
+            return command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory)
+
+        return los
+
+    def full_info(key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
+        return command(
+            t, psi_r, v_r, omega_max, x_o - x_r, y_o - y_r, v_o * math.cos(psi_o), v_o * math.sin(psi_o), active, params, memory
+        )
+
+    return full_info
+
+
+@overload(law_parameters, inline="always")
+def _law_parameters(key, row):
+    law = _resolve(key)
+    if law is None:
+        return None
+    n = law.n_params
+    if n == 0:
+        return lambda key, row: ()
+    return lambda key, row: to_fixed_tuple(row, n)
+
+
+@overload(law_memory)
+def _law_memory(key):
+    law = _resolve(key)
+    if law is None:
+        return None
+    memory = law.memory
+    if not memory:
+        return lambda key: ()
+    return lambda key: memory
+

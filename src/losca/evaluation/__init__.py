@@ -1,0 +1,1 @@
+"""Evaluation: encounter models, campaigns, metrics, law comparisons."""

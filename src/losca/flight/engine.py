@@ -1,0 +1,170 @@
+"""The one way to fly: a :class:`Batch` of lowered encounters through the batch kernel.
+
+A single run is a one-row batch flown with ``record=True``; campaigns, comparisons, the envelope, the
+bench and the 6-DOF check fly batches built by :mod:`losca.flight.lowering`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numba
+import numpy as np
+
+from ..core.engine import RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
+from ..errors import ParameterError
+from .laws import LawChoice
+
+__all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
+
+
+def available_threads() -> int:
+    """Threads numba may use on this machine."""
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
+@dataclass(frozen=True, eq=False)
+class Batch:
+    """N encounters lowered to kernel rows, all flown with one law.
+
+    Attributes
+    ----------
+    law : LawChoice
+        The law (its parameter row is ``params``, one per encounter, so a sweep may vary them).
+    x0 : ndarray (N, len(STATE))
+        Initial states [m, rad].
+    run, uav, obstacle, switch, sensor, params : ndarray (N, width)
+        Row groups (layouts in :mod:`losca.core.engine`, :mod:`losca.core.switching`,
+        :mod:`losca.core.sensors`; ``params`` in the law's declaration order).
+    schedule_t, schedule_w : ndarray (N, M)
+        Obstacle turn schedules [s], [rad/s], NaN padded.
+    n_steps : int
+        Control periods to fly.
+    seeds : ndarray (N,) of uint64
+        Each encounter's sensor stream.
+    """
+
+    law: LawChoice
+    x0: np.ndarray
+    run: np.ndarray
+    uav: np.ndarray
+    obstacle: np.ndarray
+    switch: np.ndarray
+    sensor: np.ndarray
+    params: np.ndarray
+    schedule_t: np.ndarray
+    schedule_w: np.ndarray
+    n_steps: int
+    seeds: np.ndarray
+
+    def __len__(self) -> int:
+        return self.x0.shape[0]
+
+    def rows(self, which) -> Batch:
+        """The encounters ``which`` (a slice or index array) of this batch."""
+        arrays = {name: getattr(self, name)[which] for name in _ROW_FIELDS}
+        return replace(self, **arrays)
+
+    def with_law(self, law: LawChoice) -> Batch:
+        """The same encounters flown with ``law`` (its parameters in every row)."""
+        return replace(self, law=law, params=np.tile(law.row(), (len(self), 1)))
+
+    @property
+    def dt(self) -> np.ndarray:
+        """Control periods [s], one per encounter."""
+        return self.run[:, RUN.dt]
+
+
+_ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "schedule_t", "schedule_w", "seeds")
+
+
+@dataclass(frozen=True, eq=False)
+class Flown:
+    """What :func:`fly` returns: per-encounter summaries, final states and (when asked) records."""
+
+    summaries: np.ndarray  # (N, len(SUMMARY))
+    finals: np.ndarray  # (N, len(STATE))
+    records: np.ndarray | None  # (N, n_steps + 1, len(RECORD))
+
+    def series(self, j: int = 0) -> dict[str, np.ndarray]:
+        """Encounter ``j``'s recorded time series by column name, up to the last step flown."""
+        steps = int(self.summaries[j, SUMMARY.steps])
+        return {name: self.records[j, : steps + 1, k].copy() for k, name in enumerate(RECORD_COLUMNS)}
+
+
+def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown:
+    """Fly every encounter of ``batch`` in parallel (``threads`` numba threads; default all).
+
+    Parameters
+    ----------
+    batch : Batch
+        Lowered encounters.
+    threads : int, optional
+        Numba threads, 1 to :func:`available_threads`.
+    record : bool
+        Record every encounter's time series at the control rate (memory: N (n_steps + 1) 22 floats).
+
+    Returns
+    -------
+    Flown
+        Summaries (layout :data:`~losca.core.engine.SUMMARY`), final states and records.
+    """
+    threads = available_threads() if threads is None else threads
+    if not 1 <= threads <= available_threads():
+        raise ParameterError(f"threads must be between 1 and {available_threads()} (got {threads})")
+    n = len(batch)
+    summaries = np.empty((n, len(SUMMARY)))
+    finals = np.empty((n, len(STATE)))
+    records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        simulate_batch(
+            batch.law.key,
+            *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
+            np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
+            np.ascontiguousarray(batch.schedule_t, dtype=np.float64),
+            np.ascontiguousarray(batch.schedule_w, dtype=np.float64),
+            batch.n_steps,
+            np.zeros(n),
+            np.ascontiguousarray(batch.seeds, dtype=np.uint64),
+            records,
+            summaries,
+            finals,
+        )
+    finally:
+        numba.set_num_threads(previous)
+    return Flown(summaries, finals, records if record else None)
+
+
+@dataclass(frozen=True, eq=False)
+class BatchSummary:
+    """Per-encounter results of one batch (SI units)."""
+
+    min_distance: np.ndarray
+    time_of_min_distance: np.ndarray
+    time_in_avoidance: np.ndarray
+    duration: np.ndarray
+    max_deviation: np.ndarray
+    path_length: np.ndarray
+    extra_path_length: np.ndarray
+    first_detection: np.ndarray
+    steps: np.ndarray
+
+
+def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
+    """Fly ``batch`` (see :func:`fly`) and return its per-encounter results by name."""
+    s = fly(batch, threads).summaries
+    dt = batch.dt
+    steps = s[:, SUMMARY.steps]
+    return BatchSummary(
+        min_distance=s[:, SUMMARY.min_distance].copy(),
+        time_of_min_distance=s[:, SUMMARY.time_of_min_distance].copy(),
+        time_in_avoidance=s[:, SUMMARY.steps_on] * dt,
+        duration=steps * dt,
+        max_deviation=s[:, SUMMARY.max_deviation].copy(),
+        path_length=s[:, SUMMARY.path_length].copy(),
+        extra_path_length=s[:, SUMMARY.extra_path].copy(),
+        first_detection=s[:, SUMMARY.first_on].copy(),
+        steps=steps.astype(np.int64),
+    )

@@ -1,0 +1,297 @@
+"""The law registry: built-in laws, laws registered from Python, and ``losca.laws`` entry points.
+
+A law is a numba function with one of two fixed signatures (see :mod:`losca.core.dispatch`) and a
+declaration of its parameters and memory (:class:`Law`). An LOS-only law's signature has no range and
+no obstacle velocity: that is what makes it LOS-only. Full-information baselines have their own,
+labelled signature. Every law reaches every command (``run``, ``campaign``, ``compare``, ``envelope``,
+``sixdof`` for LOS-only laws, the Python API) through :func:`make_law` / :func:`parse_law`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib.metadata import entry_points
+
+import numpy as np
+
+from ..core.dispatch import FULL_INFO, KERNEL_LAWS, LOS, KernelLaw
+from ..errors import ScenarioError
+
+__all__ = ["FULL_INFO", "LOS", "Law", "LawChoice", "Param", "law_names", "get_law", "make_law", "parse_law", "parse_laws", "register_law"]
+
+SIGNATURES = {
+    LOS: ("t", "psi_r", "v_r", "bearing", "stamp", "valid", "active", "params", "memory"),
+    FULL_INFO: ("t", "psi_r", "v_r", "turn_rate_max", "rel_x", "rel_y", "obstacle_vx", "obstacle_vy", "active", "params", "memory"),
+}
+"""The argument names of each kind of command, in order (units in docs/laws.md)."""
+
+BUILTIN_MODULES = ("none", "paper", "mirrored", "biased", "adaptive", "velocity_obstacle", "mvp")
+ENTRY_POINT_GROUP = "losca.laws"
+
+
+@dataclass(frozen=True)
+class Param:
+    """One law parameter: its default, bounds and unit, or its choices.
+
+    Parameters
+    ----------
+    default : float or str
+        Default value (a choice name for a choice parameter).
+    low, high : float, optional
+        Inclusive bounds of a numeric parameter, in ``unit``.
+    unit : str
+        Unit of a numeric parameter (SI: "rad", "1/s", "m", ...).
+    doc : str
+        One line for ``losca laws``.
+    choices : tuple of str
+        Names of a choice parameter; the command receives the index of the chosen one (0.0, 1.0, ...).
+    """
+
+    default: float | str
+    low: float | None = None
+    high: float | None = None
+    unit: str = ""
+    doc: str = ""
+    choices: tuple[str, ...] = ()
+
+    def value(self, name: str, law: str, raw) -> float | str:
+        """Validate ``raw`` for parameter ``name`` of ``law``; return it as stored (float or choice)."""
+        if self.choices:
+            if raw not in self.choices:
+                raise ScenarioError(f"law {law}.{name} must be one of {', '.join(self.choices)} (got {raw!r})")
+            return raw
+        try:
+            number = float(raw)
+        except (TypeError, ValueError):
+            raise ScenarioError(f"law {law}.{name} must be a number in [{self.low:g}, {self.high:g}] {self.unit} (got {raw!r})") from None
+        if not (math.isfinite(number) and self.low <= number <= self.high):
+            raise ScenarioError(f"law {law}.{name} must lie in [{self.low:g}, {self.high:g}] {self.unit} (got {raw!r})")
+        return number
+
+    def encoded(self, value) -> float:
+        """The float the command receives for ``value``."""
+        return float(self.choices.index(value)) if self.choices else float(value)
+
+
+@dataclass(frozen=True)
+class Law:
+    """An avoidance law: its command and its declaration.
+
+    Parameters
+    ----------
+    name : str
+        Registry name (lowercase, digits and '-').
+    command : numba dispatcher
+        ``@numba.njit`` function with the signature of ``kind`` (:data:`SIGNATURES`), returning
+        ``(omega_ca [rad/s], new memory)``. ``params`` arrives as a tuple of floats in the order of
+        ``params`` below; ``memory`` as a tuple of floats in the order of ``memory`` below.
+    kind : {"los", "full-info"}
+        "los" for an LOS-only law; "full-info" for a baseline that reads the true relative state.
+    description : str
+        One line for ``losca laws``.
+    params : dict of str to Param
+        The parameters, in the order the command receives them.
+    memory : dict of str to float
+        The memory's fields and initial values, in order.
+    continuous : bool or callable
+        Whether the command, evaluated from its initial memory on the exact current bearing at every
+        instant, is the law's continuous-time form (what the continuous reference integrates); a
+        callable decides from the parameter values.
+    """
+
+    name: str
+    command: Callable
+    kind: str = LOS
+    description: str = ""
+    params: dict[str, Param] = field(default_factory=dict)
+    memory: dict[str, float] = field(default_factory=dict)
+    continuous: bool | Callable[[dict], bool] = False
+
+    @property
+    def full_info(self) -> bool:
+        """True for a full-information baseline."""
+        return self.kind == FULL_INFO
+
+    @cached_property
+    def key(self) -> str:
+        """``name@digest``: the kernels' compile-time key; the digest covers the command's source."""
+        function = getattr(self.command, "py_func", self.command)
+        module = inspect.getmodule(function)
+        try:
+            source = inspect.getsource(module) if module is not None else inspect.getsource(function)
+        except (OSError, TypeError):
+            source = repr(function.__code__.co_code) + repr(function.__code__.co_consts)
+        from .. import __version__
+
+        text = "\n".join([self.name, self.kind, function.__qualname__, source, repr(tuple(self.params)), repr(self.memory), __version__])
+        return f"{self.name}@{hashlib.sha256(text.encode()).hexdigest()[:16]}"
+
+    def to_dict(self) -> dict:
+        """JSON-ready declaration (as ``losca laws --json``)."""
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "full_info": self.full_info,
+            "description": self.description,
+            "params": {
+                k: {"default": v.default, "low": v.low, "high": v.high, "unit": v.unit, "doc": v.doc, "choices": list(v.choices)}
+                for k, v in self.params.items()
+            },
+            "memory": dict(self.memory),
+        }
+
+
+_REGISTRY: dict[str, Law] = {}
+_LOADED = False
+
+
+def _check(law: Law) -> None:
+    if not law.name or not all(c.islower() or c.isdigit() or c == "-" for c in law.name):
+        raise ScenarioError(f"law name must use lowercase letters, digits and '-' (got {law.name!r})")
+    if law.kind not in SIGNATURES:
+        raise ScenarioError(f"law {law.name}: kind must be 'los' or 'full-info' (got {law.kind!r})")
+    function = getattr(law.command, "py_func", None)
+    if function is None:
+        raise ScenarioError(f"law {law.name}: command must be a numba.njit function (got {law.command!r})")
+    names = tuple(inspect.signature(function).parameters)
+    if names != SIGNATURES[law.kind]:
+        raise ScenarioError(
+            f"law {law.name}: a {law.kind!r} command takes ({', '.join(SIGNATURES[law.kind])}) (got ({', '.join(names)}))"
+        )
+    for name, spec in law.params.items():
+        if not spec.choices and (spec.low is None or spec.high is None or not spec.low <= spec.default <= spec.high):
+            raise ScenarioError(f"law {law.name}.{name}: a numeric parameter needs low <= default <= high")
+        if spec.choices and spec.default not in spec.choices:
+            raise ScenarioError(f"law {law.name}.{name}: default must be one of its choices {spec.choices}")
+
+
+def register_law(law: Law, *, replace: bool = False) -> Law:
+    """Make ``law`` available to every command and to the Python API.
+
+    Parameters
+    ----------
+    law : Law
+        The declaration (checked: name, kind, the command's signature, parameter bounds).
+    replace : bool
+        Allow replacing a law of the same name (a built-in included).
+
+    Returns
+    -------
+    Law
+        ``law``, so that a module may write ``LAW = register_law(Law(...))``.
+    """
+    _load()
+    _check(law)
+    if law.name in _REGISTRY and not replace and _REGISTRY[law.name] is not law:
+        raise ScenarioError(f"a law named {law.name!r} is registered already; pass replace=True to replace it")
+    _REGISTRY[law.name] = law
+    KERNEL_LAWS[law.key] = KernelLaw(law.command, law.kind, len(law.params), tuple(float(v) for v in law.memory.values()))
+    return law
+
+
+def _load() -> None:
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
+    import importlib
+
+    for module in BUILTIN_MODULES:
+        register_law(importlib.import_module(f"losca.laws.{module}").LAW)
+    for point in entry_points(group=ENTRY_POINT_GROUP):
+        found = point.load()
+        for law in found if isinstance(found, (list, tuple)) else (found,):
+            if law.name not in _REGISTRY or _REGISTRY[law.name] is not law:
+                register_law(law)
+
+
+def law_names() -> list[str]:
+    """Names of every registered law, built-ins first."""
+    _load()
+    return list(_REGISTRY)
+
+
+def get_law(name: str) -> Law:
+    """The registered law ``name``."""
+    _load()
+    if name not in _REGISTRY:
+        raise ScenarioError(f"unknown law {name!r}: choose one of {', '.join(_REGISTRY)} (see `losca laws`)")
+    return _REGISTRY[name]
+
+
+@dataclass(frozen=True)
+class LawChoice:
+    """A registered law with validated parameter values."""
+
+    law: Law
+    params: dict
+
+    @property
+    def name(self) -> str:
+        return self.law.name
+
+    @property
+    def info(self) -> Law:
+        return self.law
+
+    @property
+    def key(self) -> str:
+        return self.law.key
+
+    @property
+    def label(self) -> str:
+        """``name`` plus every parameter that differs from its default (``biased:beta=0.5``)."""
+        changed = {k: v for k, v in self.params.items() if v != self.law.params[k].default}
+        return self.name + "".join(f":{k}={v:g}" if isinstance(v, float) else f":{k}={v}" for k, v in changed.items())
+
+    def row(self) -> np.ndarray:
+        """The parameters as the command receives them, in declaration order."""
+        return np.array([spec.encoded(self.params[name]) for name, spec in self.law.params.items()], dtype=np.float64)
+
+    @property
+    def continuous(self) -> bool:
+        c = self.law.continuous
+        return bool(c(self.params)) if callable(c) else bool(c)
+
+
+def make_law(name: str, **params) -> LawChoice:
+    """The law ``name`` with ``params`` (every other parameter at its default), validated."""
+    law = get_law(name)
+    values = {k: v.default for k, v in law.params.items()}
+    for key, value in params.items():
+        if key not in law.params:
+            raise ScenarioError(f"law {name!r} has no parameter {key!r} (has: {', '.join(law.params) or 'none'})")
+        values[key] = law.params[key].value(key, name, value)
+    return LawChoice(law, values)
+
+
+def parse_law(text: str) -> LawChoice:
+    """``name`` or ``name:key=value:key=value`` (e.g. ``biased:beta=0.4:policy=shortest``)."""
+    name, *pairs = str(text).strip().split(":")
+    params = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise ScenarioError(f"law parameter {pair!r} must read key=value (in {text!r})")
+        key, value = pair.split("=", 1)
+        params[key.strip()] = value.strip()
+    return make_law(name.strip(), **params)
+
+
+def parse_laws(text: str) -> list[LawChoice]:
+    """Comma-separated laws; ``all`` is every registered law with its defaults. A law given twice
+    with the same values counts once."""
+    if text.strip() == "all":
+        return [make_law(name) for name in law_names()]
+    laws: dict[str, LawChoice] = {}
+    for part in text.split(","):
+        if part.strip():
+            choice = parse_law(part)
+            laws.setdefault(choice.label, choice)
+    if not laws:
+        raise ScenarioError("--laws must name at least one law (see `losca laws`)")
+    return list(laws.values())

@@ -1,0 +1,127 @@
+"""Single runs: a scenario lowered to a one-row batch, flown, returned as a result object."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..core.engine import OBSTACLE, RECORD_COLUMNS, SUMMARY
+from ..jsonio import write_json
+from .engine import Batch, fly
+from .laws import LawChoice
+from .lowering import lower_scenario
+from .sensors import SensorSpec
+
+__all__ = ["SimulationResult", "avoidance_intervals", "fly_single", "simulate"]
+
+
+def avoidance_intervals(t: np.ndarray, switch: np.ndarray) -> list[tuple[float, float]]:
+    """Maximal [start, end] time intervals with the switch on [s]."""
+    on = switch != 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate(([False], on, [False])).astype(np.int8)))
+    starts, ends = edges[::2], edges[1::2]
+    return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """A flown scenario: the time series at the control rate and its summary.
+
+    ``data`` maps each name of :data:`losca.core.engine.RECORD_COLUMNS` to an array.
+    """
+
+    scenario_id: str
+    obstacle_speed: float | None
+    avoidance: bool
+    law: str
+    sensor: str
+    safety_distance: float
+    data: dict[str, np.ndarray]
+    min_distance: float
+    time_of_min_distance: float
+    avoidance_intervals: list[tuple[float, float]] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        """JSON-ready summary (SI units)."""
+        return {
+            "scenario": self.scenario_id,
+            "obstacle_speed": self.obstacle_speed,
+            "avoidance": self.avoidance,
+            "law": self.law,
+            "sensor": self.sensor,
+            "min_distance": self.min_distance,
+            "time_of_min_distance": self.time_of_min_distance,
+            "safety_distance": self.safety_distance,
+            "safety_distance_kept": self.min_distance >= self.safety_distance,
+            "avoidance_intervals": [list(iv) for iv in self.avoidance_intervals],
+        }
+
+    def write(self, out_dir: Path, fmt: str = "csv") -> list[Path]:
+        """Write ``timeseries.csv`` (or ``.parquet``) and ``summary.json`` into ``out_dir``."""
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if fmt == "parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            series = out_dir / "timeseries.parquet"
+            pq.write_table(pa.table(self.data), series)
+        else:
+            series = out_dir / "timeseries.csv"
+            table = np.column_stack([self.data[c] for c in RECORD_COLUMNS])
+            np.savetxt(series, table, delimiter=",", header=",".join(RECORD_COLUMNS), comments="", fmt="%.17g")
+        return [series, write_json(out_dir / "summary.json", self.summary())]
+
+
+def simulate(
+    scenario, *, obstacle_speed: float | None = None, avoidance: bool = True,
+    law: LawChoice | str | None = None, sensor: SensorSpec | str | None = None,
+) -> SimulationResult:
+    """Fly ``scenario`` under zero-order hold at its control rate with exact arcs between samples.
+
+    Parameters
+    ----------
+    scenario : losca.scenarios.Scenario
+        The scenario (``load_scenario``).
+    obstacle_speed : float, optional
+        Override of the obstacle's speed [m/s] (straight and turn-schedule obstacles).
+    avoidance : bool
+        False flies the nominal task only.
+    law : LawChoice or str, optional
+        Override of the scenario's law: a :class:`~losca.flight.laws.LawChoice` or ``"name:key=value"``.
+    sensor : SensorSpec or str, optional
+        Override of the scenario's sensor: a profile name or a :class:`~losca.flight.sensors.SensorSpec`.
+
+    Returns
+    -------
+    SimulationResult
+        The time series and its summary (SI units).
+    """
+    batch = lower_scenario(scenario, obstacle_speed=obstacle_speed, avoidance=avoidance, law=law, sensor=sensor)
+    data, summary = fly_single(batch)
+    sensor_name = sensor if isinstance(sensor, str) else (sensor.name if sensor is not None else scenario.avoidance.sensor_spec.name)
+    return SimulationResult(
+        scenario_id=scenario.id,
+        obstacle_speed=float(batch.obstacle[0, OBSTACLE.speed]) if scenario.obstacle.kind in ("straight", "turn-schedule") else None,
+        avoidance=avoidance,
+        law=batch.law.label,
+        sensor=sensor_name if avoidance else "none",
+        safety_distance=scenario.safety_distance,
+        data=data,
+        min_distance=float(summary[SUMMARY.min_distance]),
+        time_of_min_distance=float(summary[SUMMARY.time_of_min_distance]),
+        avoidance_intervals=avoidance_intervals(data["t"], data["switch"]),
+    )
+
+
+def fly_single(batch: Batch, j: int = 0) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Encounter ``j`` of ``batch`` flown as a one-row batch with recording.
+
+    Returns
+    -------
+    tuple
+        (time series by column name up to the last step flown, summary row; layout SUMMARY).
+    """
+    flown = fly(batch.rows(slice(j, j + 1)), threads=1, record=True)
+    return flown.series(0), flown.summaries[0]

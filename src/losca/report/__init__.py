@@ -1,0 +1,1 @@
+"""Reports: figures and the paper's reproduction."""
