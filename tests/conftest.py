@@ -15,3 +15,40 @@ def scenario2():
 
 def with_rate(scenario, rate):
     return scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"control_rate": rate})})
+
+
+def run(batch):
+    """Fly a one-row batch with recording: a result with data, min_distance, time_of_min_distance, avoidance_intervals."""
+    from types import SimpleNamespace
+
+    from losca.core.engine import SUMMARY
+    from losca.flight.sim import avoidance_intervals, fly_single
+
+    data, summary = fly_single(batch)
+    return SimpleNamespace(
+        data=data,
+        min_distance=float(summary[SUMMARY.min_distance]),
+        time_of_min_distance=float(summary[SUMMARY.time_of_min_distance]),
+        avoidance_intervals=avoidance_intervals(data["t"], data["switch"]),
+    )
+
+
+SIDE, RATE = 0, 4  # fields of the tangent family's memory (losca.laws._common.TANGENT_MEMORY)
+
+
+def command_after(name, psi, bearings, t=None, dt=0.1, coast_time=1.0, **params):
+    """Feed bearings (one per ``dt`` s) to law ``name`` through its declared interface, the switch
+    turning on at the last one; evaluate at ``t`` (default: the last bearing's time). Returns
+    (omega_ca, memory)."""
+    from losca.flight.laws import make_law
+
+    choice = make_law(name, **params)
+    command, values, memory = choice.law.command, tuple(choice.row()), tuple(choice.law.memory.values())
+    stamp = -float("inf")
+    for i, b in enumerate(bearings):
+        stamp = dt * i
+        last = i == len(bearings) - 1
+        now = stamp if (not last or t is None) else t
+        valid = 1.0 if now - stamp <= coast_time else 0.0
+        omega, memory = command(now, psi, 23.0, b, stamp, valid, 1.0 if last else 0.0, values, memory)
+    return omega, memory

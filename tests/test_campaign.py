@@ -12,10 +12,13 @@ import numpy as np
 import pytest
 
 from losca import LoscaError, ScenarioError
-from losca.campaign import plan_campaign, read_shard, run_campaign, shard_path
-from losca.core import layout as L
-from losca.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
-from losca.engine import run_batch, run_one
+from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
+from losca.core.engine import RECORD_COLUMNS, RUN, SUMMARY
+from losca.flight.lowering import lower_scenario
+from tests.conftest import run
+from losca.evaluation.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
+from losca.flight.engine import run_batch
+from losca.flight.sim import fly_single
 from losca.scenarios import _builtin_files
 
 
@@ -67,9 +70,9 @@ def test_single_run_equals_batch_row():
             batch = lower(spec, draws, avoidance)
             rows = run_batch(batch)
             for j in range(6):
-                data, summary = run_one(batch, j)
-                assert abs(summary[L.S_MIN_D] - rows.min_distance[j]) <= 1e-9
-                assert summary[L.S_STEPS] == rows.steps[j]
+                data, summary = fly_single(batch, j)
+                assert abs(summary[SUMMARY.min_distance] - rows.min_distance[j]) <= 1e-9
+                assert summary[SUMMARY.steps] == rows.steps[j]
                 assert data["d"].min() >= rows.min_distance[j] - 1e-9
 
 
@@ -213,7 +216,7 @@ def test_coasting_equals_stepping(name):
     for avoidance in (True, False):
         coasting = lower(spec, draws, avoidance)
         stepping = lower(spec, draws, avoidance)
-        stepping.p[:, L.P_COAST] = 0.0
+        stepping.run[:, RUN.coast] = 0.0
         a, b = run_batch(coasting), run_batch(stepping)
         np.testing.assert_allclose(a.min_distance, b.min_distance, rtol=1e-9, atol=1e-6)
         np.testing.assert_array_equal(a.steps, b.steps)
@@ -222,11 +225,9 @@ def test_coasting_equals_stepping(name):
 
 
 def test_coasting_records_every_row(scenario1):
-    from losca.sim import build_problem, run_problem
-
-    coasting = build_problem(scenario1, obstacle_speed=18.0)
-    stepping = build_problem(scenario1, obstacle_speed=18.0)
-    stepping.p[L.P_COAST] = 0.0
-    a, b = run_problem(coasting), run_problem(stepping)
-    for name in L.RECORD_COLUMNS:
+    coasting = lower_scenario(scenario1, obstacle_speed=18.0)
+    stepping = lower_scenario(scenario1, obstacle_speed=18.0)
+    stepping.run[:, RUN.coast] = 0.0
+    a, b = run(coasting), run(stepping)
+    for name in RECORD_COLUMNS:
         np.testing.assert_allclose(a.data[name], b.data[name], rtol=1e-9, atol=1e-7, err_msg=name)

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from losca import ParameterError
-from losca.certificate import CertificateInputs, certify, lyapunov_matrices
+from losca.theory.certificate import CertificateInputs, certify, lyapunov_matrices
 
 
 def test_lambda_v_matches_paper():

@@ -9,11 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from losca import ParameterError
-from losca.certificate import CertificateInputs, certify, lyapunov_matrices
-from losca.core import layout as L
-from losca.design import design_search
-from losca.envelope import REGIONS, compute_envelope
-from losca.falsify import boundary_max_rate, falsify
+from losca.theory.certificate import CertificateInputs, certify, lyapunov_matrices
+from losca.theory.design import design_search
+from losca.theory.envelope import REGIONS, compute_envelope
+from losca.theory.falsify import boundary_max_rate, falsify
 
 
 @settings(max_examples=200, deadline=None)
@@ -78,30 +77,37 @@ def test_paper_numbers_still_reproduce_in_paper_mode():
 
 def _rate_by_simulation(cert, ce, dt=1e-4):
     """Finite difference of the set function along the simulator's own trajectory (ZOH kernel)."""
-    from losca.core.engine import simulate_kernel
+    from losca.core import engine as K
+    from losca.core import switching
+    from losca.core.layout import pack
+    from losca.flight.engine import Batch, fly
+    from losca.flight.laws import make_law
+    from losca.flight.sensors import sensor_profile, sensor_rows
 
     d_d, eta, d = cert.inputs.dd, ce.eta, ce.distance
-    x0 = np.zeros(L.NX)
     lam = 1.0
-    x0[L.X_PSIR] = eta + lam - math.pi / 2
-    x0[L.X_XO], x0[L.X_YO] = d * math.cos(lam), d * math.sin(lam)
-    x0[L.X_PSIO] = x0[L.X_PSIR] + ce.relative_heading
-    p = np.zeros(L.NP)
-    p[L.P_DT], p[L.P_VR], p[L.P_VR_MIN], p[L.P_VR_MAX] = dt, ce.uav_speed, ce.uav_speed, ce.uav_speed
-    p[L.P_OMEGA_MAX], p[L.P_OMEGA_TR] = 0.2, ce.tracking_rate
-    p[L.P_LAW], p[L.P_K], p[L.P_SIDE] = L.LAW_PAPER, cert.inputs.k, 1.0
-    p[L.P_SWITCH], p[L.P_T_ON], p[L.P_T_OFF] = L.SWITCH_TIME, 0.0, math.inf
-    p[L.P_OBSTACLE], p[L.P_VO] = L.OBSTACLE_STRAIGHT, ce.obstacle_speed
-    p[L.P_STOP_RANGE] = math.inf
-    p[L.P_PAN_LIMIT] = p[L.P_HALF_FOV] = math.pi
-    p[L.P_SLEW_RATE] = p[L.P_R_ACQ] = p[L.P_R_REL] = math.inf
-    empty = np.empty(0)
-    x1 = simulate_kernel(x0, p, empty, empty, 1, 0.0, np.uint64(0), np.empty((0, L.NR)), np.empty(L.NS))
+    psi_r = eta + lam - math.pi / 2
+    state = {name: 0.0 for name in K.STATE._fields}
+    state.update(psi_r=psi_r, x_o=d * math.cos(lam), y_o=d * math.sin(lam), psi_o=psi_r + ce.relative_heading)
+    x0 = pack(K.STATE, state)
+    v = ce.uav_speed
+    uav = {name: 0.0 for name in K.UAV._fields} | {"speed": v, "speed_min": v, "speed_max": v, "turn_rate_max": 0.2, "turn_rate": ce.tracking_rate}
+    run = {name: 0.0 for name in K.RUN._fields} | {"dt": dt, "stop_range": math.inf}
+    obstacle = {name: 0.0 for name in K.OBSTACLE._fields} | {"kind": K.OBSTACLE_STRAIGHT, "speed": ce.obstacle_speed}
+    switch = {name: 0.0 for name in switching.SWITCH._fields} | {"mode": switching.TIME, "t_off": math.inf, "coast_time": 1.0}
+    law = make_law("paper", k=cert.inputs.k)
+    rows = [pack(g, values)[None, :] for g, values in ((K.STATE, state), (K.RUN, run), (K.UAV, uav), (K.OBSTACLE, obstacle), (switching.SWITCH, switch))]
+    batch = Batch(
+        law, rows[0], rows[1], rows[2], rows[3], rows[4], sensor_rows(sensor_profile("ideal"), math.inf, math.inf)[None, :],
+        law.row()[None, :], np.zeros((1, 0)), np.zeros((1, 0)), 1, np.zeros(1, dtype=np.uint64),
+    )  # fmt: skip
+    x1 = fly(batch).finals[0]
     P = np.array(cert.P)
 
     def value(x):
-        dx, dy = x[L.X_XO] - x[L.X_XR], x[L.X_YO] - x[L.X_YR]
-        e = math.remainder(x[L.X_PSIR] - (math.atan2(dy, dx) - math.pi / 2), 2 * math.pi)
+        s = K.STATE
+        dx, dy = x[s.x_o] - x[s.x_r], x[s.y_o] - x[s.y_r]
+        e = math.remainder(x[s.psi_r] - (math.atan2(dy, dx) - math.pi / 2), 2 * math.pi)
         z = np.array([e / d_d, 1 / math.hypot(dx, dy)])
         return float(z @ z) if cert.mode == "paper" else float(z @ P @ z)
 

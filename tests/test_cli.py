@@ -8,7 +8,7 @@ import sys
 import pyarrow.parquet as pq
 import pytest
 
-from losca.core.layout import RECORD_COLUMNS
+from losca.core.engine import RECORD_COLUMNS
 
 
 def losca(*args, cwd):

@@ -9,48 +9,40 @@ import numpy as np
 import pytest
 
 from losca import ScenarioError
-from losca.compare import compare_laws
-from losca.core import layout as L
-from losca.core.baselines import full_info_command
-from losca.core.laws import initial_law_state, law_params, los_command, observe
-from losca.encounters import load_campaign_spec
-from losca.laws import LAWS, apply_law, make_law, parse_law, parse_laws
+from losca.evaluation.compare import compare_laws
+from losca.core.baselines import mvp_command, velocity_obstacle_command
+from losca.evaluation.encounters import load_campaign_spec
+from losca.flight.laws import get_law, law_names, make_law, parse_law, parse_laws
+from tests.conftest import RATE, SIDE, command_after
 
 
 def _command(name, psi, bearings, **params):
-    """Feed bearings (one per 0.1 s) to a law switched on at the last one; return omega_ca."""
-    p = np.zeros(L.NP)
-    apply_law(p, make_law(name, **params))
-    p[L.P_COAST_TIME] = 1.0
-    law = law_params(p)
-    state = initial_law_state(law)
-    for i, b in enumerate(bearings):
-        state = observe(b, 0.1 * i, state, law)
-    return los_command(0.1 * (len(bearings) - 1), psi, 1.0, state, law)
+    """Feed bearings (one per 0.1 s) to a law switched on at the last one; return (omega_ca, memory)."""
+    return command_after(name, psi, bearings, **params)
 
 
 def test_paper_law_keeps_the_obstacle_on_the_left():
     omega, state = _command("paper", 0.2, [math.pi / 2])
-    assert omega == pytest.approx(-1.1 * 0.2) and state[L.LS_SIDE] == 1.0
+    assert omega == pytest.approx(-1.1 * 0.2) and state[SIDE] == 1.0
 
 
 def test_mirrored_fixed_keeps_it_on_the_right():
     omega, state = _command("mirrored", 0.1, [-math.pi / 2], policy="fixed")
-    assert omega == pytest.approx(-1.1 * 0.1) and state[L.LS_SIDE] == -1.0
+    assert omega == pytest.approx(-1.1 * 0.1) and state[SIDE] == -1.0
 
 
 def test_shortest_turn_side():
     # Obstacle 30 deg right of the nose: keeping it on the right (eta' = -60 deg, a 60 deg left turn)
     # beats keeping it on the left (eta = 120 deg).
     omega, state = _command("mirrored", 0.0, [-math.radians(30)], policy="shortest")
-    assert state[L.LS_SIDE] == -1.0 and omega == pytest.approx(1.1 * math.radians(60))
+    assert state[SIDE] == -1.0 and omega == pytest.approx(1.1 * math.radians(60))
 
 
 def test_pass_behind_side_from_the_bearing_rate():
     _, drifting_left = _command("mirrored", 0.0, [0.10, 0.11, 0.12], policy="pass-behind")
     _, drifting_right = _command("mirrored", 0.0, [0.10, 0.09, 0.08], policy="pass-behind")
-    assert drifting_left[L.LS_SIDE] == 1.0 and drifting_right[L.LS_SIDE] == -1.0
-    assert drifting_left[L.LS_RATE] == pytest.approx(0.1, rel=1e-9)
+    assert drifting_left[SIDE] == 1.0 and drifting_right[SIDE] == -1.0
+    assert drifting_left[RATE] == pytest.approx(0.1, rel=1e-9)
 
 
 def test_biased_law_equilibrium_opens_the_range():
@@ -71,30 +63,25 @@ def test_adaptive_law_raises_the_bias_on_a_constant_bearing():
 
 
 def test_coast_policy_dead_reckons_then_holds_heading():
-    p = np.zeros(L.NP)
-    apply_law(p, make_law("paper"))
-    p[L.P_COAST_TIME] = 1.0
-    law = law_params(p)
-    state = initial_law_state(law)
-    for i, b in enumerate((1.0, 1.01)):
-        state = observe(b, 0.1 * i, state, law)
-    soon, _ = los_command(0.6, 1.0 - math.pi / 2 + 0.06, 1.0, state, law)  # bearing dead-reckoned to 1.06
-    late, _ = los_command(1.2, 0.0, 1.0, state, law)
+    soon, _ = command_after("paper", 1.0 - math.pi / 2 + 0.06, (1.0, 1.01), t=0.6)  # bearing dead-reckoned to 1.06
+    late, _ = command_after("paper", 0.0, (1.0, 1.01), t=1.2)  # older than the coast time: hold heading
     assert soon == pytest.approx(0.0, abs=1e-9) and late == 0.0
 
 
 def test_full_info_baselines_on_a_head_on_collision():
-    for code in (L.LAW_VELOCITY_OBSTACLE, L.LAW_MVP):
-        omega = full_info_command(code, 1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2)
+    for command in (velocity_obstacle_command, mvp_command):
+        omega = command(1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2)
         assert omega != 0.0 and abs(omega) <= 0.2
-        assert full_info_command(code, 1000.0, 500.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # no conflict
-        assert full_info_command(code, -1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # already past
+        assert command(1000.0, 500.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # no conflict
+        assert command(-1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2) == 0.0  # already past
 
 
 def test_registry_and_parsing():
-    assert {n for n, i in LAWS.items() if i.full_info} == {"none", "velocity-obstacle", "mvp"}
+    assert {n for n in law_names() if get_law(n).full_info} >= {"velocity-obstacle", "mvp"}
+    assert not get_law("none").full_info and not get_law("paper").full_info
     assert parse_law("biased:beta=0.4:policy=shortest").params["beta"] == 0.4
-    assert [law.name for law in parse_laws("all")] == list(LAWS)
+    assert [law.name for law in parse_laws("all")] == law_names()
+    assert [law.label for law in parse_laws("paper,biased,biased:beta=0.7,mvp")] == ["paper", "biased", "mvp"]
     with pytest.raises(ScenarioError, match=r"law biased.beta must lie in \[0, 1.5\] rad \(got 9.0\)"):
         parse_law("biased:beta=9")
     with pytest.raises(ScenarioError, match="has no parameter 'gamma'"):

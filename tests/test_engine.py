@@ -7,11 +7,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from losca.core import layout as L
-from losca.core.engine import simulate_batch
+from losca.core.engine import RECORD_COLUMNS, STATE, SUMMARY
+from losca.flight.engine import fly
 from losca.core.kinematics import propagate_arc
-from losca.reference import simulate_reference
-from losca.sim import build_problem, run_problem
+from losca.flight.reference import simulate_reference
+from losca import simulate
+from losca.flight.lowering import lower_scenario
+from tests.conftest import run
 from tests.conftest import with_rate
 
 
@@ -47,28 +49,28 @@ def _max_position_error(problem, result):
     ref = simulate_reference(problem)
     sample = slice(None, None, 50)
     states = ref.state(result.data["t"][sample])
-    err_r = np.hypot(states[:, L.X_XR] - result.data["x_r"][sample], states[:, L.X_YR] - result.data["y_r"][sample])
-    err_o = np.hypot(states[:, L.X_XO] - result.data["x_o"][sample], states[:, L.X_YO] - result.data["y_o"][sample])
+    err_r = np.hypot(states[:, STATE.x_r] - result.data["x_r"][sample], states[:, STATE.y_r] - result.data["y_r"][sample])
+    err_o = np.hypot(states[:, STATE.x_o] - result.data["x_o"][sample], states[:, STATE.y_o] - result.data["y_o"][sample])
     return max(err_r.max(), err_o.max())
 
 
 @pytest.mark.parametrize("speed", [0.0, 10.0, 18.0, 23.0])
 def test_zero_order_hold_at_1khz_matches_continuous_reference(scenario1, speed):
-    problem = build_problem(with_rate(scenario1, 1000.0), obstacle_speed=speed)
-    assert _max_position_error(problem, run_problem(problem)) < 0.1
+    problem = lower_scenario(with_rate(scenario1, 1000.0), obstacle_speed=speed)
+    assert _max_position_error(problem, run(problem)) < 0.1
 
 
 def test_hold_error_converges_at_first_order(scenario1):
     errors = []
     for rate in (50.0, 500.0):
-        problem = build_problem(with_rate(scenario1, rate), obstacle_speed=18.0)
-        errors.append(_max_position_error(problem, run_problem(problem)))
+        problem = lower_scenario(with_rate(scenario1, rate), obstacle_speed=18.0)
+        errors.append(_max_position_error(problem, run(problem)))
     assert 7.0 < errors[0] / errors[1] < 13.0
 
 
 def test_scenario2_matches_continuous_reference(scenario2):
-    problem = build_problem(with_rate(scenario2, 1000.0))
-    assert _max_position_error(problem, run_problem(problem)) < 0.1
+    problem = lower_scenario(with_rate(scenario2, 1000.0))
+    assert _max_position_error(problem, run(problem)) < 0.1
 
 
 def test_detection_switch_reference(scenario1):
@@ -81,44 +83,36 @@ def test_detection_switch_reference(scenario1):
         }
     )
     scenario = with_rate(scenario1, 1000.0).model_copy(update={"avoidance": avoidance})
-    problem = build_problem(scenario, obstacle_speed=18.0)
-    result = run_problem(problem)
+    problem = lower_scenario(scenario, obstacle_speed=18.0)
+    result = run(problem)
     assert result.avoidance_intervals, "the detector must acquire"
     assert _max_position_error(problem, result) < 0.5
 
 
-def _batch(problems):
-    n = len(problems)
-    summaries = np.empty((n, L.NS))
-    simulate_batch(
-        np.stack([p.x0 for p in problems]),
-        np.stack([p.p for p in problems]),
-        np.zeros((n, 0)),
-        np.zeros((n, 0)),
-        problems[0].n_steps,
-        np.zeros(n),
-        np.zeros(n, dtype=np.uint64),
-        summaries,
-    )
-    return summaries
+def _batch(batches):
+    from dataclasses import replace
+
+    stacked = {name: np.concatenate([getattr(b, name) for b in batches]) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor", "schedule_t", "schedule_w", "seeds")}
+    return fly(replace(batches[0], **stacked).with_law(batches[0].law)).summaries
 
 
 def test_batch_row_equals_single_run(scenario1):
-    problems = [build_problem(scenario1, obstacle_speed=v, avoidance=a) for v in (0.0, 10.0, 18.0, 23.0) for a in (True, False)]
-    summaries = _batch(problems)
-    for problem, row in zip(problems, summaries):
-        single = run_problem(problem)
-        assert abs(row[L.S_MIN_D] - single.min_distance) <= 1e-9
-        assert abs(row[L.S_T_MIN_D] - single.time_of_min_distance) <= 1e-9
+    for avoidance in (True, False):
+        batches = [lower_scenario(scenario1, obstacle_speed=v, avoidance=avoidance) for v in (0.0, 10.0, 18.0, 23.0)]
+        summaries = _batch(batches)
+        for batch, row in zip(batches, summaries):
+            single = run(batch)
+            assert abs(row[SUMMARY.min_distance] - single.min_distance) <= 1e-9
+            assert abs(row[SUMMARY.time_of_min_distance] - single.time_of_min_distance) <= 1e-9
 
 
 def test_same_input_same_bits(scenario2):
-    a, b = run_problem(build_problem(scenario2)), run_problem(build_problem(scenario2))
-    for name in L.RECORD_COLUMNS:
+    a, b = simulate(scenario2), simulate(scenario2)
+    for name in RECORD_COLUMNS:
         assert a.data[name].tobytes() == b.data[name].tobytes()
 
 
 def test_min_distance_is_not_above_the_samples(scenario1):
-    result = run_problem(build_problem(scenario1, obstacle_speed=23.0))
+    result = simulate(scenario1, obstacle_speed=23.0)
     assert result.min_distance <= result.data["d"].min()
     assert result.min_distance > result.data["d"].min() - 0.3

@@ -20,7 +20,9 @@ from losca.geometry import (
     range_rate,
     wrap_angle,
 )
-from losca.sim import build_problem, run_problem
+from losca import simulate
+from losca.flight.lowering import lower_scenario
+from tests.conftest import run
 from tests.conftest import with_rate
 
 angles = st.floats(-50.0, 50.0)
@@ -106,12 +108,12 @@ def test_relative_kinematics_against_finite_differences(scenario1, speed):
     scenario = with_rate(scenario1, 1000.0).model_copy(
         update={"simulation": with_rate(scenario1, 1000.0).simulation.model_copy(update={"horizon": 120.0})}
     )
-    result = run_problem(build_problem(scenario, obstacle_speed=speed))
+    result = simulate(scenario, obstacle_speed=speed)
     _midpoint_rates_against_finite_differences(result, 1e-3)
 
 
 def test_relative_kinematics_attacker(scenario2):
-    result = run_problem(build_problem(with_rate(scenario2, 1000.0)))
+    result = simulate(with_rate(scenario2, 1000.0))
     _midpoint_rates_against_finite_differences(result, 1e-3)
 
 

@@ -8,22 +8,19 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from losca.core import layout as L
-from losca import load_scenario
+from losca import load_scenario, simulate
 from losca.core import laws as law_module
 from losca.core.laws import (
     attacker_speed,
-    law_params,
     attacker_turn_rate,
-    los_command,
-    observe,
     paper_law,
     saturate,
     tracking_speed,
     tracking_turn_rate,
 )
-from losca.core.switching import switch_params, update_switch
-from losca.sim import build_problem, run_problem
+from losca.core.layout import pack
+from losca.core.switching import DETECTION, SWITCH, TIME, update_switch
+from losca.flight.laws import SIGNATURES, get_law, law_names
 
 finite = st.floats(-1e4, 1e4)
 angle = st.floats(-10, 10)
@@ -35,20 +32,20 @@ def test_paper_law_signs():
     assert paper_law(math.pi, math.pi / 2, 1.1, -1.0) == pytest.approx(0.0)  # mirrored: obstacle on the right
 
 
-FORBIDDEN = {"X_XO", "X_YO", "X_PSIO", "P_VO", "P_VO_MIN", "P_VO_MAX", "distance", "los_angle", "range_rate", "los_rate"}
-LAW_FIELDS = {"P_LAW", "P_K", "P_SIDE", "P_SIDE_POLICY", "P_BETA", "P_ADAPT_GAIN", "P_ADAPT_RATE", "P_COAST_TIME", "P_RATE_TAU", "P_THREAT_RATE"}
+FORBIDDEN = {"x_o", "y_o", "psi_o", "rel_x", "rel_y", "obstacle_vx", "obstacle_vy", "distance", "los_angle", "range_rate", "los_rate", "STATE", "OBSTACLE"}
 
 
 def test_los_laws_cannot_read_range_or_obstacle_velocity():
     """Fails if an LOS-only law's code path gains access to the true state."""
-    assert set(inspect.signature(los_command.py_func).parameters) == {"t", "psi_r", "switch_on", "state", "law"}
-    assert set(inspect.signature(observe.py_func).parameters) == {"bearing", "stamp", "state", "law"}
-    for fn in (los_command, observe, law_module._bias, law_module.paper_law, law_module.threat_confirmed):
+    assert not {"rel_x", "rel_y", "obstacle_vx", "obstacle_vy"} & set(SIGNATURES["los"])
+    los = [get_law(n) for n in law_names() if not get_law(n).full_info]
+    assert {law.name for law in los} >= {"none", "paper", "mirrored", "biased", "adaptive"}
+    for law in los:
+        function = law.command.py_func
+        assert tuple(inspect.signature(function).parameters) == SIGNATURES["los"], law.name
+        assert not FORBIDDEN & set(function.__code__.co_names), law.name
+    for fn in (law_module.tangent_step, law_module.filter_bearing, law_module.paper_law):
         assert not FORBIDDEN & set(fn.py_func.__code__.co_names), fn.__name__
-    read = {name for name in law_params.py_func.__code__.co_names if name.startswith("P_")}
-    assert read == LAW_FIELDS
-    law = law_params(build_problem(load_scenario("paper-scenario-1-v1")).p)
-    assert len(law) == len(LAW_FIELDS)
 
 
 @given(finite, finite, angle, finite, finite, angle)
@@ -80,21 +77,19 @@ def test_saturate():
 
 
 def test_total_turn_rate_saturated_in_runs(scenario1, scenario2):
-    for result in (run_problem(build_problem(scenario1, obstacle_speed=23.0)), run_problem(build_problem(scenario2))):
+    for result in (simulate(scenario1, obstacle_speed=23.0), simulate(scenario2)):
         assert np.abs(result.data["omega_r"]).max() <= 0.2
         assert np.abs(result.data["omega_r"]).max() == pytest.approx(0.2)  # the bound is reached
         assert result.data["v_r"].min() >= 18.0 and result.data["v_r"].max() <= 32.0
 
 
-def _switch_params(**values):
-    p = np.zeros(L.NP)
-    for key, value in values.items():
-        p[getattr(L, key)] = value
-    return switch_params(p)
+def _switch(**values):
+    fields = {name: 0.0 for name in SWITCH._fields} | values
+    return tuple(pack(SWITCH, fields))
 
 
 def test_time_switch():
-    p = _switch_params(P_SWITCH=L.SWITCH_TIME, P_T_ON=10.0, P_T_OFF=20.0)
+    p = _switch(mode=TIME, t_on=10.0, t_off=20.0)
     assert [update_switch(t, 0.0, 0.0, p) for t in (9.99, 10.0, 19.99, 20.0)] == [0.0, 1.0, 1.0, 0.0]
 
 
@@ -113,14 +108,14 @@ def test_detection_hysteresis_lives_in_the_sensor():
 
 
 def test_detection_switch_follows_the_bearing_stream():
-    released = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_LATCHED=0.0)
+    released = _switch(mode=DETECTION, latched=0.0)
     assert [update_switch(0.0, s, on, released) for s, on in ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))] == [0.0, 1.0, 1.0, 0.0]
-    latched = _switch_params(P_SWITCH=L.SWITCH_DETECTION, P_LATCHED=1.0)
+    latched = _switch(mode=DETECTION, latched=1.0)
     assert update_switch(0.0, 0.0, 1.0, latched) == 1.0
 
 
 def test_switch_recorded_every_step(scenario1):
-    result = run_problem(build_problem(scenario1))
+    result = simulate(scenario1)
     t, switch = result.data["t"], result.data["switch"]
     assert np.all(switch[t < 33.0] == 0.0) and np.all(switch[t >= 33.0] == 1.0)
     assert result.avoidance_intervals == [(33.0, 300.0)]

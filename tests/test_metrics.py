@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from losca.metrics import ContributionCounts, risk_estimate
+from losca.evaluation.metrics import ContributionCounts, risk_estimate
 
 
 def _counts(with_, without, weights=None):

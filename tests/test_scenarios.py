@@ -13,7 +13,8 @@ from losca import ScenarioError, builtin_ids, load_scenario, simulate
 from losca.geometry import closest_approach
 from losca.scenarios import _builtin_files
 from losca.scenarios.schema import scenario_from_dict
-from losca.sim import build_problem
+from losca.core.engine import STATE
+from losca.flight.lowering import lower_scenario
 
 
 def _base():
@@ -47,8 +48,8 @@ def test_scenario1_fast_obstacle_is_on_an_exact_collision_course(scenario1):
 
 @pytest.mark.parametrize("speed", [10.0, 18.0])
 def test_scenario1_slow_obstacle_heading_minimises_the_miss(scenario1, speed):
-    problem = build_problem(scenario1, obstacle_speed=speed, avoidance=False)
-    heading = problem.x0[5]
+    problem = lower_scenario(scenario1, obstacle_speed=speed, avoidance=False)
+    heading = problem.x0[0, STATE.psi_o]
     t1 = 33.0
     uav = np.array([23 * t1 * math.cos(scenario1.uav.heading), 23 * t1 * math.sin(scenario1.uav.heading)])
     v_r = 23 * np.array([math.cos(scenario1.uav.heading), math.sin(scenario1.uav.heading)])
@@ -79,8 +80,10 @@ def _mutated(change):
             lambda d: d["uav"].update(speed_min=32.0, speed_max=18.0),
             r"uav\.speed_min must be <= uav\.speed_max \(got 32 > 18\)",
         ),
-        (lambda d: d["avoidance"].update(k=0.0), r"avoidance\.k must be greater than 0 \(got 0\.0\)"),
-        (lambda d: d["avoidance"].update(k=-1.1), r"avoidance\.k must be greater than 0 \(got -1\.1\)"),
+        (lambda d: d["avoidance"].update(params={"k": 0.0}), r"law paper\.k must lie in \[1e-06, 100\] 1/s \(got 0\.0\)"),
+        (lambda d: d["avoidance"].update(params={"k": -1.1}), r"law paper\.k must lie in \[1e-06, 100\] 1/s \(got -1\.1\)"),
+        (lambda d: d["avoidance"].update(k=1.1), r"avoidance\.k is the old form: write law = \"paper\" and params = \{ k = 1\.1 \}"),
+        (lambda d: d["avoidance"].update(law="biased", params={"beta": 0.5, "gamma": 1.0}), r"law 'biased' has no parameter 'gamma'"),
         (lambda d: d["simulation"].update(control_rate=0.0), r"simulation\.control_rate must be greater than 0"),
         (lambda d: d["simulation"].update(control_rate=-5.0), r"simulation\.control_rate must be greater than 0 \(got -5\.0\)"),
         (lambda d: d["avoidance"]["switch"].update(kind="radar"), r"avoidance\.switch\.kind must be one of"),
@@ -108,15 +111,17 @@ def test_bad_toml(tmp_path):
 
 def test_obstacle_speed_override_checks():
     with pytest.raises(ScenarioError, match="obstacle_speed must be a finite number >= 0"):
-        build_problem(load_scenario("paper-scenario-1-v1"), obstacle_speed=-1.0)
+        lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=-1.0)
     with pytest.raises(ScenarioError, match="applies to 'straight' and 'turn-schedule'"):
-        build_problem(load_scenario("paper-scenario-2-v1"), obstacle_speed=5.0)
+        lower_scenario(load_scenario("paper-scenario-2-v1"), obstacle_speed=5.0)
 
 
 @pytest.mark.parametrize(
     ("text_change", "match"),
     [
-        (("k = 1.1", "k = 0.0"), "avoidance.k must be greater than 0"),
+        (("params = { k = 1.1 }", "params = { k = 0.0 }"), "law paper.k must lie in [1e-06, 100] 1/s (got 0.0)"),
+        (("params = { k = 1.1 }", "k = 1.1"), 'avoidance.k is the old form: write law = "paper" and params = { k = 1.1 }'),
+        (('law = "paper"', 'law = "paper-mirrored"'), "unknown law 'paper-mirrored'"),
         (("speed_min = 18.0", "speed_min = 33.0"), "uav.speed_min must be <= uav.speed_max"),
         (("control_rate = 100.0", "control_rate = nan"), "simulation.control_rate must be a finite number"),
         (("horizon = 300.0", 'horizon = "long"'), "simulation.horizon must be a valid number"),

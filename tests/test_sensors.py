@@ -8,19 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from losca import ScenarioError
-from losca.core.laws import initial_law_state, law_params, los_command, observe
-from losca.core.sensors import bearing_from_pixel, frame, pixel_from_azimuth, sensor_params
-from losca.encounters import draw_encounters, load_campaign_spec, lower
-from losca.engine import run_one
-from losca.laws import apply_law, make_law
-from losca.sensors import PROFILES, SensorSpec, apply_sensor, sensor_profile
-from losca.core import layout as L
+from losca.core.sensors import bearing_from_pixel, frame, pixel_from_azimuth
+from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+from losca.flight.laws import make_law
+from losca.flight.sensors import PROFILES, SensorSpec, sensor_profile, sensor_rows
+from losca.flight.sim import fly_single
 
 
 def _sensor_tuple(spec: SensorSpec):
-    p = np.zeros(L.NP)
-    apply_sensor(p, spec, 1.0)
-    return sensor_params(p)
+    return tuple(sensor_rows(spec, 1e3, 1e3))
 
 
 def _frames(spec: SensorSpec, n: int, lam=0.3, seed=1):
@@ -73,7 +69,7 @@ def _stream(profile: str, law):
     spec = load_campaign_spec("straight-line-v1")
     draws = draw_encounters(spec, np.random.default_rng(3), 0, 6)
     batch = lower(spec, draws, True, law, PROFILES[profile])
-    return [run_one(batch, j)[0] for j in range(6)]
+    return [fly_single(batch, j)[0] for j in range(6)]
 
 
 def test_latency_and_frame_rate_from_runs():
@@ -107,18 +103,15 @@ bearings = st.one_of(st.floats(-10, 10), st.just(math.nan))
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.tuples(bearings, st.floats(0.0, 0.5), st.booleans()), min_size=1, max_size=40), st.sampled_from(["paper", "mirrored", "biased", "adaptive"]))
 def test_missing_or_nan_bearings_never_give_nan_commands(stream, name):
-    p = np.zeros(L.NP)
-    apply_law(p, make_law(name))
-    p[L.P_COAST_TIME] = 1.0
-    law = law_params(p)
-    state = initial_law_state(law)
-    t = 0.0
+    choice = make_law(name)
+    command, params, memory = choice.law.command, tuple(choice.row()), tuple(choice.law.memory.values())
+    t, stamp = 0.0, -math.inf
     for bearing, step, on in stream:
         t += step
-        state = observe(bearing, t if step > 0 else -math.inf, state, law)
-        omega, state = los_command(t, 0.3, 1.0 if on else 0.0, state, law)
+        stamp = t if step > 0 else stamp
+        omega, memory = command(t, 0.3, 23.0, bearing, stamp, 1.0 if t - stamp <= 1.0 else 0.0, 1.0 if on else 0.0, params, memory)
         assert math.isfinite(omega)
-        assert abs(omega) <= p[L.P_K] * (math.pi + 1.5 * (1 + p[L.P_ADAPT_GAIN])) + 1e-9
+        assert abs(omega) <= choice.params["k"] * (math.pi + 1.5 * (1 + choice.params.get("gain", 0.0))) + 1e-9
 
 
 def test_profiles_and_errors():

@@ -9,7 +9,8 @@ import pytest
 jsbsim = pytest.importorskip("jsbsim")
 
 from losca import load_scenario  # noqa: E402
-from losca.sim import build_problem, simulate  # noqa: E402
+from losca.flight.lowering import lower_scenario  # noqa: E402
+from losca.flight.sim import simulate  # noqa: E402
 from losca.sixdof import JSBSimAircraft, fly_sixdof, steady_turn_error  # noqa: E402
 
 
@@ -35,7 +36,7 @@ def test_sixdof_smoke_on_a_short_horizon(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     scenario = load_scenario("paper-scenario-1-v1")
     short = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"horizon": 60.0})})
-    result = fly_sixdof(build_problem(short, obstacle_speed=18.0))
+    result = fly_sixdof(lower_scenario(short, obstacle_speed=18.0))
     assert len(result.data["t"]) == 6001 and result.avoidance_intervals == [(33.0, 60.0)]
     assert np.abs(result.data["omega_cmd"]).max() <= 0.2 + 1e-12
     assert os.listdir(tmp_path) == []
@@ -45,7 +46,7 @@ def test_sixdof_smoke_on_a_short_horizon(tmp_path, monkeypatch):
 def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
     """Stated tolerance: 10 % of the kinematic minimum distance (measured 242.5 m against 226.1 m)."""
     scenario = load_scenario("paper-scenario-1-v1")
-    six = fly_sixdof(build_problem(scenario, obstacle_speed=18.0))
+    six = fly_sixdof(lower_scenario(scenario, obstacle_speed=18.0))
     kin = simulate(scenario, obstacle_speed=18.0)
     assert six.min_distance == pytest.approx(kin.min_distance, rel=0.10)
     assert six.time_of_min_distance == pytest.approx(kin.time_of_min_distance, abs=5.0)
@@ -53,7 +54,7 @@ def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
 
 @pytest.mark.slow
 def test_sixdof_campaign_runs_on_the_campaign_draws():
-    from losca.encounters import load_campaign_spec
+    from losca.evaluation.encounters import load_campaign_spec
     from losca.sixdof import sixdof_campaign
 
     result = sixdof_campaign(load_campaign_spec("straight-line-v1"), 6, seed=1, workers=2)

@@ -3,7 +3,7 @@
 Needs the ``[sixdof]`` extra (PyPI ``jsbsim``; the aircraft shipped in the wheel: J3Cub flies near the
 paper's 23 m/s, c172p/c172x need about 30 m/s and more). The guidance is the kinematic engine's own
 kernels — the sensor (:func:`~losca.core.sensors.sense`: detection, gimbal, frames, noise, latency,
-dropouts), the guidance step (:func:`~losca.core.engine.guidance_step`: the switch and the law with its
+dropouts), the guidance step (:func:`~losca.core.engine.guidance_step`, through ``guidance``: the switch and the law with its
 memory) and the task/saturation — fed from the JSBSim state at the control rate; the obstacle and the virtual target stay kinematic
 (exact arcs, :func:`~losca.core.kinematics.propagate_arc`).
 
@@ -24,9 +24,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .core.engine import RUN, STATE, UAV, TASK_VIRTUAL_TARGET, guidance_step, obstacle_command, scheduled_rate, task_command
+from .core.engine import RUN, STATE, UAV, TASK_VIRTUAL_TARGET, guidance, obstacle_command, scheduled_rate, task_command
 from .core.geometry import wrap_angle
 from .core.kinematics import propagate_arc
+from .core.dispatch import specialisation
 from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
@@ -237,6 +238,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     sensing, rng, threat, on = SENSOR_MEMORY, np.uint64(row.seeds[0]), THREAT_MEMORY, 0.0
     uses_bearing = sw[SWITCH.mode] != NEVER
     rows = []
+    step = None
     for i in range(row.n_steps + 1):
         t = i * dt
         x[s.x_r], x[s.y_r], x[s.psi_r], v_true = craft.state()
@@ -246,7 +248,9 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
-        on, memory, threat, omega_ca = guidance_step(row.law.key, t, state, v_r, v_o, sensing[6], sensing[7], on, memory, threat, params, sw, omega_max)
+        arguments = (row.law.key, t, state, v_r, v_o, sensing[6], sensing[7], on, memory, threat, params, sw, omega_max)
+        step = step or specialisation(guidance, row.law.key, *arguments)
+        on, memory, threat, omega_ca = step(*arguments)
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
         rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))
         if i == row.n_steps:

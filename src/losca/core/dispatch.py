@@ -99,3 +99,18 @@ def _law_memory(key):
         return lambda key: ()
     return lambda key: memory
 
+
+
+def specialisation(dispatcher, key: str, *args):
+    """The compiled entry point of ``dispatcher`` for the literal law key ``key``, compiled on ``args``
+    (the full argument list, ``key`` first) if need be.
+
+    Python loops that call a kernel every step (the 6-DOF loop) call this entry point instead of the
+    dispatcher: numba's literal dispatch costs about 19 ms a call from Python, the entry point 1 us.
+    """
+    literal = types.literal(key)
+    for signature, compiled in dispatcher.overloads.items():
+        if signature[0] == literal:
+            return compiled.entry_point
+    dispatcher(*args)
+    return specialisation(dispatcher, key, *args)

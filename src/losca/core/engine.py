@@ -187,6 +187,13 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
 
 
 @njit(cache=True)
+def guidance(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max):
+    """:func:`guidance_step` callable from Python (the 6-DOF loop): forces ``law`` to a literal key."""
+    literally(law)
+    return guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
+
+
+@njit(cache=True)
 def _entry_time(rx, ry, vx, vy, radius):
     """First s >= 0 with |r + v s| <= radius for linear relative motion (inf if never; 0 if inside)."""
     if radius <= 0.0:

@@ -70,7 +70,7 @@ class Param:
         except (TypeError, ValueError):
             raise ScenarioError(f"law {law}.{name} must be a number in [{self.low:g}, {self.high:g}] {self.unit} (got {raw!r})") from None
         if not (math.isfinite(number) and self.low <= number <= self.high):
-            raise ScenarioError(f"law {law}.{name} must lie in [{self.low:g}, {self.high:g}] {self.unit} (got {raw!r})")
+            raise ScenarioError(f"law {law}.{name} must lie in [{self.low:g}, {self.high:g}] {self.unit} (got {number!r})")
         return number
 
     def encoded(self, value) -> float:
