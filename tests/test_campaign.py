@@ -1,6 +1,7 @@
 """Encounter model, batch engine, campaign determinism, resume and shard integrity."""
 
 import json
+import re
 import os
 import signal
 import subprocess
@@ -12,14 +13,14 @@ import numpy as np
 import pytest
 
 from losca import LoscaError, ScenarioError
-from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.core.engine import RECORD_COLUMNS, RUN, SUMMARY
-from losca.flight.lowering import lower_scenario
-from tests.conftest import run
+from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.evaluation.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
 from losca.flight.engine import run_batch
+from losca.flight.lowering import lower_scenario
 from losca.flight.sim import fly_single
 from losca.scenarios import _builtin_files
+from tests.conftest import run
 
 
 def _spec_dict(name="straight-line-v1", **changes):
@@ -143,6 +144,26 @@ def test_resume_refuses_another_campaign(tmp_path):
         run_campaign(plan_campaign(_small(), 300, 1), out, workers=1)
     with pytest.raises(LoscaError, match="nothing to resume"):
         run_campaign(plan_campaign(_small(), 300, 1), tmp_path / "empty", workers=1, resume=True)
+
+
+def test_resume_refuses_shards_of_another_version(tmp_path, monkeypatch):
+    from losca import __version__
+
+    out = tmp_path / "c"
+    plan = plan_campaign(_small(), 300, 1)
+    run_campaign(plan, out, workers=1)
+    manifest = json.loads((out / "campaign.json").read_text())
+    assert manifest["losca"] == __version__ and manifest["manifest"]["losca"] == __version__
+    assert manifest["manifest"]["format"] == "losca-shard-2"
+    manifest["losca"] = "0.1.0"
+    (out / "campaign.json").write_text(json.dumps(manifest))
+    message = f"made by losca '0.1.0' (format 'losca-shard-2'), this is losca {__version__}"
+    with pytest.raises(LoscaError, match=re.escape(message)):
+        run_campaign(plan, out, workers=1, resume=True)
+    import losca.evaluation.campaign as campaign_module
+
+    monkeypatch.setattr(campaign_module, "__version__", "9.9.9")
+    assert plan.fingerprint != manifest["fingerprint"]  # the version is part of the fingerprint
 
 
 def test_kill_and_resume_equals_uninterrupted(tmp_path):

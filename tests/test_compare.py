@@ -5,12 +5,11 @@ import math
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from losca import ScenarioError
-from losca.evaluation.compare import compare_laws
 from losca.core.baselines import mvp_command, velocity_obstacle_command
+from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import load_campaign_spec
 from losca.flight.laws import get_law, law_names, make_law, parse_law, parse_laws
 from tests.conftest import RATE, SIDE, command_after

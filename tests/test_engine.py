@@ -7,14 +7,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from losca.core.engine import RECORD_COLUMNS, STATE, SUMMARY
-from losca.flight.engine import fly
-from losca.core.kinematics import propagate_arc
-from losca.flight.reference import simulate_reference
 from losca import simulate
+from losca.core.engine import RECORD_COLUMNS, STATE, SUMMARY
+from losca.core.kinematics import propagate_arc
+from losca.flight.engine import fly
 from losca.flight.lowering import lower_scenario
-from tests.conftest import run
-from tests.conftest import with_rate
+from losca.flight.reference import simulate_reference
+from tests.conftest import run, with_rate
 
 
 @given(

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from losca import simulate
 from losca.core.kinematics import propagate_arc
 from losca.geometry import (
     avoidance_state_rate,
@@ -20,9 +21,6 @@ from losca.geometry import (
     range_rate,
     wrap_angle,
 )
-from losca import simulate
-from losca.flight.lowering import lower_scenario
-from tests.conftest import run
 from tests.conftest import with_rate
 
 angles = st.floats(-50.0, 50.0)

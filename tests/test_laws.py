@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from losca import load_scenario, simulate
+from losca import simulate
 from losca.core import laws as law_module
 from losca.core.laws import (
     attacker_speed,

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from losca import ScenarioError, builtin_ids, load_scenario, simulate
+from losca.core.engine import STATE
+from losca.flight.lowering import lower_scenario
 from losca.geometry import closest_approach
 from losca.scenarios import _builtin_files
 from losca.scenarios.schema import scenario_from_dict
-from losca.core.engine import STATE
-from losca.flight.lowering import lower_scenario
 
 
 def _base():

@@ -1,14 +1,13 @@
 """losca: UAV collision avoidance from the line-of-sight angle alone (Cichella et al., 2017)."""
 
-__version__ = "0.2.0"
-
-from .errors import LoscaError, ParameterError, ScenarioError  # noqa: E402
-from .flight.engine import Batch, fly  # noqa: E402
-from .flight.laws import Law, LawChoice, Param, law_names, make_law, parse_law, register_law  # noqa: E402
-from .flight.lowering import lower_scenario  # noqa: E402
-from .flight.sensors import SensorSpec, sensor_profile  # noqa: E402
-from .flight.sim import SimulationResult, simulate  # noqa: E402
-from .scenarios import builtin_ids, load_scenario  # noqa: E402
+from .version import __version__
+from .errors import LoscaError, ParameterError, ScenarioError
+from .flight.engine import Batch, fly
+from .flight.laws import Law, LawChoice, Param, law_names, make_law, parse_law, register_law
+from .flight.lowering import lower_scenario
+from .flight.sensors import SensorSpec, sensor_profile
+from .flight.sim import SimulationResult, simulate
+from .scenarios import builtin_ids, load_scenario
 
 __all__ = [
     "Batch",

@@ -21,7 +21,7 @@ from .core.laws import SIDE_FIXED, tangent_step
 from .evaluation.campaign import plan_campaign, run_campaign
 from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
 from .flight.engine import Batch, available_threads, run_batch
-from .flight.laws import Law, Param, law_names, make_law, register_law
+from .flight.laws import Law, law_names, make_law, register_law
 from .flight.reference import simulate_reference
 from .flight.sim import fly_single
 

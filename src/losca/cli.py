@@ -11,6 +11,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from . import defaults as D
 from .errors import LoscaError
 
 app = typer.Typer(
@@ -90,12 +91,12 @@ def run(
 
 @app.command()
 def certify(
-    k: float = typer.Option(1.1, "--k", help="Gain k of Eq. (7) [1/s]."),
-    vr: float = typer.Option(23.0, "--vr", help="Nominal UAV speed V_r [m/s]."),
-    vr_min: float = typer.Option(18.0, "--vr-min", help="V_r,min [m/s]."),
-    vr_max: float = typer.Option(32.0, "--vr-max", help="V_r,max [m/s]."),
-    dd: float = typer.Option(40.0, "--dd", help="d_d [m]."),
-    dsf: float = typer.Option(50.0, "--dsf", help="Safety distance d_sf [m]."),
+    k: float = typer.Option(D.GAIN, "--k", help="Gain k of Eq. (7) [1/s]."),
+    vr: float = typer.Option(D.UAV_SPEED, "--vr", help="Nominal UAV speed V_r [m/s]."),
+    vr_min: float = typer.Option(D.UAV_SPEED_MIN, "--vr-min", help="V_r,min [m/s]."),
+    vr_max: float = typer.Option(D.UAV_SPEED_MAX, "--vr-max", help="V_r,max [m/s]."),
+    dd: float = typer.Option(D.DD, "--dd", help="d_d [m]."),
+    dsf: float = typer.Option(D.SAFETY_DISTANCE, "--dsf", help="Safety distance d_sf [m]."),
     btr: float = typer.Option(0.0, "--btr", help="Tracking turn-rate bound b_tr [rad/s]."),
     cd: Optional[float] = typer.Option(None, "--cd", help="c_d (default: the largest (16) allows)."),
     lambda_v: Optional[float] = typer.Option(None, "--lambda-v", help="lambda_v (default: from the divisor)."),
@@ -314,9 +315,9 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
 
 @app.command()
 def envelope(
-    eta0: float = typer.Option(0.2, "--eta0", help="eta(t0) [rad] used by the certificates' condition (8)."),
+    eta0: float = typer.Option(D.ETA0, "--eta0", help="eta(t0) [rad] used by the certificates' condition (8)."),
     headings: int = typer.Option(72, "--headings", help="Relative headings per (R, V_o) cell in the simulation."),
-    radius: float = typer.Option(1155.0, "--radius", help="Detection radius for the speed-limit summary [m]."),
+    radius: float = typer.Option(D.DETECTION_RADIUS, "--radius", help="Detection radius for the speed-limit summary [m]."),
     law: Optional[str] = typer.Option(None, "--law", help="Law of the empirical region (default: paper): name or name:key=value:..."),
     sensor: Optional[str] = typer.Option(None, "--sensor", help="Sensor of the empirical region (default: ideal)."),
     out: Path = typer.Option(Path("losca-out/envelope"), help="Output folder."),

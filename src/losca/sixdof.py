@@ -24,10 +24,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .core.engine import RUN, STATE, UAV, TASK_VIRTUAL_TARGET, guidance, obstacle_command, scheduled_rate, task_command
+from . import defaults as D
+from .core.dispatch import specialisation
+from .core.engine import RUN, STATE, TASK_VIRTUAL_TARGET, UAV, guidance, obstacle_command, scheduled_rate, task_command
 from .core.geometry import wrap_angle
 from .core.kinematics import propagate_arc
-from .core.dispatch import specialisation
 from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
@@ -175,7 +176,7 @@ class JSBSimAircraft:
             f.run()
 
 
-def steady_turn_error(aircraft: str = "J3Cub", speed: float = 23.0, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0) -> float:
+def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0) -> float:
     """Relative steady-state error of the achieved turn rate for a constant command."""
     craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed)
     craft.step(turn_rate, speed, settle)

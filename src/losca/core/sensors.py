@@ -13,10 +13,9 @@ import math
 from numba import njit
 
 from .geometry import los_angle, wrap_angle
-from .layout import layout
 from .laws import saturate
+from .layout import layout
 from .random import next_normal, next_uniform
-
 
 SENSOR = layout(
     "Sensor", "noise bias focal_px pan_limit slew_rate half_fov frame_dt latency dropout burst acquire_range release_range"

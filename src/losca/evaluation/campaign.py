@@ -18,11 +18,11 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .. import __version__
 from ..errors import LoscaError, ParameterError
 from ..flight.engine import available_threads, run_batch
 from ..jsonio import write_json
 from ..seeds import BOOTSTRAP_KEY, generator
+from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
 from .metrics import ContributionCounts, risk_estimate
 
@@ -35,7 +35,17 @@ MIN_DISTANCE_EDGES = np.concatenate([[0.0], np.geomspace(0.01, 1e5, 1401)])
 
 @dataclass(frozen=True)
 class CampaignPlan:
-    """What a campaign computes: the spec, the encounter count, the seed and the shards."""
+    """What a campaign computes (build it with :func:`plan_campaign`).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign spec.
+    n : int
+        Paired encounters.
+    seed : int
+        Seed of the campaign's streams (:func:`losca.seeds.generator`).
+    """
 
     spec: CampaignSpec
     n: int
@@ -67,6 +77,21 @@ class CampaignPlan:
 
 
 def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
+    """A validated :class:`CampaignPlan`.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign spec.
+    n : int
+        Paired encounters (>= 1).
+    seed : int
+        Seed (>= 0).
+
+    Returns
+    -------
+    CampaignPlan
+    """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ParameterError(f"n must be an integer >= 1 (got {n!r})")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -75,7 +100,26 @@ def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
 
 
 def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int, threads: int | None = None) -> dict:
-    """Draw and fly one shard, both arms on the same draws. Columns as numpy arrays."""
+    """Draw and fly one shard, both arms on the same draws.
+
+    Parameters
+    ----------
+    spec_json : str
+        The spec as JSON (what crosses to a Dask worker).
+    seed : int
+        The campaign's seed; the shard draws from ``generator(seed, index)``.
+    index : int
+        Shard number.
+    start, count : int
+        Global number of the shard's first encounter, and its encounters.
+    threads : int, optional
+        Numba threads.
+
+    Returns
+    -------
+    dict of str to ndarray
+        The shard's columns (draws, both arms' results).
+    """
     spec = CampaignSpec.model_validate_json(spec_json)
     rng = generator(seed, index)
     draws = draw_encounters(spec, rng, start, count)
@@ -207,7 +251,20 @@ def _bin_rows(groups, edges, seed: int, key: int) -> list[dict]:
 
 
 def summarise(plan: CampaignPlan, shard_columns) -> dict:
-    """The campaign summary from an iterable of shard column dicts (in shard order)."""
+    """The campaign summary (what ``summary.json`` holds).
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+        The campaign.
+    shard_columns : iterable of dict
+        Every shard's columns, in shard order.
+
+    Returns
+    -------
+    dict
+        Risk ratio and NMAC probabilities with bootstrap CIs, induced NMACs, distances, by-bin rows.
+    """
     acc = _Accumulator(plan)
     for columns in shard_columns:
         acc.add(columns)
@@ -242,6 +299,20 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
 
 @dataclass(frozen=True)
 class CampaignResult:
+    """A finished campaign.
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+        The campaign.
+    out : Path
+        Its folder.
+    summary : dict
+        ``summary.json``.
+    computed_shards, reused_shards, recomputed_shards : int
+        Shards flown, found valid, and found invalid (recomputed).
+    """
+
     plan: CampaignPlan
     out: Path
     summary: dict
@@ -308,12 +379,22 @@ def run_campaign(
 
     Parameters
     ----------
+    plan : CampaignPlan
+        The campaign.
+    out : Path
+        Its folder: ``campaign.json``, ``shards/``, ``summary.json``.
+    resume : bool
+        Continue the campaign in ``out``, keeping its valid shards (refused across losca versions).
     workers : int, optional
         Local backend: numba threads (default all cores). Dask ``local``: worker processes.
     dask : str, optional
         ``"local"`` for a :class:`dask.distributed.LocalCluster`, or a scheduler address.
     progress : callable, optional
         Called as ``progress(encounters_done, encounters_total)``.
+
+    Returns
+    -------
+    CampaignResult
     """
     limit = available_threads() if dask is None else 1024
     workers = (available_threads() if dask is None else 2) if workers is None else workers

@@ -32,6 +32,18 @@ class _Sums:
 
 @dataclass(frozen=True)
 class LawResult:
+    """One law's row of a comparison.
+
+    Parameters
+    ----------
+    law : str
+        The law's label.
+    full_info : bool
+        Whether it is a full-information baseline.
+    summary : dict
+        Risk ratio with CI, induced NMACs, mean time in avoidance [s], deviation [m], extra path [m].
+    """
+
     law: str
     full_info: bool
     summary: dict
@@ -40,7 +52,28 @@ class LawResult:
 def compare_laws(
     spec: CampaignSpec, laws: list[LawChoice], sensor: SensorSpec | None, n: int, seed: int, threads: int | None = None
 ) -> list[LawResult]:
-    """Fly ``laws`` on ``n`` paired encounters of ``spec`` (``sensor`` overrides the spec's)."""
+    """Fly every law on the same ``n`` paired encounters of ``spec``, against the same unavoided arm.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The encounters (drawn as ``losca campaign`` draws them).
+    laws : list of LawChoice
+        The laws.
+    sensor : SensorSpec or None
+        Overrides the spec's sensor.
+    n : int
+        Paired encounters.
+    seed : int
+        Seed of the draws.
+    threads : int, optional
+        Numba threads.
+
+    Returns
+    -------
+    list of LawResult
+        In the order of ``laws``.
+    """
     if n < 1:
         raise ParameterError(f"n must be an integer >= 1 (got {n})")
     sums = {law.label: _Sums() for law in laws}

@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import Field, model_validator
 from scipy.stats import truncnorm
 
+from .. import defaults as D
 from ..core import engine as K
 from ..core import switching
 from ..core.geometry import wrap_angle
@@ -121,7 +122,7 @@ class RandomTurnsBehaviour(Spec):
     segments: int = Field(ge=1, le=64)
     start: Distribution
     duration: Distribution
-    turn_rate_max: Positive = 0.2
+    turn_rate_max: Positive = D.TURN_RATE_MAX
 
     @model_validator(mode="after")
     def _domains(self) -> RandomTurnsBehaviour:
@@ -135,7 +136,7 @@ class PursuerBehaviour(Spec):
 
     kind: Literal["pursuer"]
     speed_min: NonNegative = 0.0
-    turn_rate_max: Positive = 0.2
+    turn_rate_max: Positive = D.TURN_RATE_MAX
     eta_v: Positive = 10.0
     eta_omega: Positive = 10.0
 
@@ -172,12 +173,36 @@ class Bins(Spec):
 
 
 class CampaignSpec(Spec):
-    """A campaign: the UAV and its law, the encounter distributions, the obstacle behaviour."""
+    """A campaign: the UAV and its law, the encounter distributions, the obstacle behaviour.
+
+    Attributes
+    ----------
+    id : str
+        Versioned id (``my-campaign-v1``).
+    title, description : str
+        Text for reports.
+    nmac_distance : float
+        NMAC: minimum distance below this [m].
+    shard_size : int
+        Encounters per shard.
+    simulation : CampaignSimulation
+        Horizon [s], control rate [Hz], early stop, collision distance [m].
+    uav : UavSpec
+        The UAV and its task.
+    avoidance : CampaignAvoidance
+        Law, params, sensor, coast time, threat rate, latching, release factor.
+    encounter : EncounterSpec
+        Distributions of the unavoided CPA geometry and the detection range.
+    obstacle : StraightBehaviour or RandomTurnsBehaviour or PursuerBehaviour
+        What the obstacle does.
+    bins : Bins
+        Bin edges of the by-speed [m/s] and by-range [m] tables.
+    """
 
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
     title: str = ""
     description: str = ""
-    nmac_distance: Positive = 50.0
+    nmac_distance: Positive = D.SAFETY_DISTANCE
     shard_size: int = Field(default=10_000, ge=1, le=1_000_000)
     simulation: CampaignSimulation
     uav: UavSpec
@@ -205,19 +230,52 @@ def campaign_from_dict(data: dict, source: str = "<dict>") -> CampaignSpec:
 
 
 def builtin_campaign_ids() -> list[str]:
+    """Ids of the built-in campaign specs, sorted."""
     from ..scenarios import _builtin_files
 
     return sorted(_builtin_files("campaigns"))
 
 
 def load_campaign_spec(name: str | Path) -> CampaignSpec:
-    """Load a built-in campaign spec by id, or any campaign TOML file by path."""
+    """Load a built-in campaign spec by id, or any campaign TOML file by path.
+
+    Parameters
+    ----------
+    name : str or Path
+        A built-in id or a path.
+
+    Returns
+    -------
+    CampaignSpec
+    """
     return load_document(name, "campaigns", campaign_from_dict, "campaign spec")
 
 
 @dataclass(frozen=True, eq=False)
 class EncounterDraws:
-    """One shard's draws (SI units); ``index`` is the global encounter number."""
+    """One shard's draws, one value per encounter.
+
+    Parameters
+    ----------
+    index : ndarray of int
+        Global encounter numbers.
+    time_to_cpa : ndarray
+        Unavoided time to CPA [s].
+    miss_distance : ndarray
+        Signed unavoided miss distance [m] (+: obstacle on the left of the relative velocity).
+    relative_heading : ndarray
+        Obstacle heading relative to the UAV's at CPA [rad].
+    obstacle_speed : ndarray
+        [m/s].
+    detection_range : ndarray
+        [m].
+    weight : ndarray
+        Importance weights (1 for these specs).
+    schedule_t, schedule_w : ndarray (n, M)
+        Turn schedules [s], [rad/s], NaN padded.
+    seeds : ndarray of uint64
+        Each encounter's sensor stream.
+    """
 
     index: np.ndarray
     time_to_cpa: np.ndarray
@@ -237,7 +295,23 @@ class EncounterDraws:
 
 
 def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
-    """Draw ``n`` encounters in a fixed order from ``rng`` (same generator state, same bits)."""
+    """Draw ``n`` encounters in a fixed order from ``rng`` (same generator state, same bits).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The distributions.
+    rng : numpy.random.Generator
+        The shard's generator (:func:`losca.seeds.generator`).
+    first_index : int
+        Global number of the first encounter.
+    n : int
+        Encounters.
+
+    Returns
+    -------
+    EncounterDraws
+    """
     e = spec.encounter
     tcpa = e.time_to_cpa.draw(rng, n)
     miss = e.miss_distance.draw(rng, n)
@@ -302,9 +376,25 @@ def nominal_states(spec: CampaignSpec, times: np.ndarray) -> np.ndarray:
 def lower(
     spec: CampaignSpec, draws: EncounterDraws, avoidance: bool, law: LawChoice | None = None, sensor: SensorSpec | None = None
 ) -> Batch:
-    """The batch of ``draws`` flown with (``avoidance=True``) or without avoidance; ``law`` and
-    ``sensor`` override the spec's. Lowered by the same functions as a scenario
-    (:mod:`losca.flight.lowering`)."""
+    """The batch of ``draws``, lowered by the same functions as a scenario (:mod:`losca.flight.lowering`).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    draws : EncounterDraws
+        The encounters.
+    avoidance : bool
+        True: the spec's law and sensor; False: the unavoided arm (law ``none``).
+    law : LawChoice, optional
+        Overrides the spec's law.
+    sensor : SensorSpec, optional
+        Overrides the spec's sensor.
+
+    Returns
+    -------
+    Batch
+    """
     n = draws.index.shape[0]
     avo = spec.avoidance
     uav, state, path = uav_rows(spec.uav, n)

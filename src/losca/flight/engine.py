@@ -80,11 +80,21 @@ _ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "sc
 
 @dataclass(frozen=True, eq=False)
 class Flown:
-    """What :func:`fly` returns: per-encounter summaries, final states and (when asked) records."""
+    """What :func:`fly` returns.
 
-    summaries: np.ndarray  # (N, len(SUMMARY))
-    finals: np.ndarray  # (N, len(STATE))
-    records: np.ndarray | None  # (N, n_steps + 1, len(RECORD))
+    Parameters
+    ----------
+    summaries : ndarray (N, len(SUMMARY))
+        Per-encounter summaries (layout :data:`~losca.core.engine.SUMMARY`).
+    finals : ndarray (N, len(STATE))
+        The state at the last step flown [m, rad].
+    records : ndarray (N, n_steps + 1, len(RECORD)) or None
+        Time series when asked for (columns :data:`~losca.core.engine.RECORD_COLUMNS`).
+    """
+
+    summaries: np.ndarray
+    finals: np.ndarray
+    records: np.ndarray | None
 
     def series(self, j: int = 0) -> dict[str, np.ndarray]:
         """Encounter ``j``'s recorded time series by column name, up to the last step flown."""
@@ -139,7 +149,29 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
 
 @dataclass(frozen=True, eq=False)
 class BatchSummary:
-    """Per-encounter results of one batch (SI units)."""
+    """Per-encounter results of one batch, each an array with one value per encounter.
+
+    Parameters
+    ----------
+    min_distance : ndarray
+        Minimum distance [m].
+    time_of_min_distance : ndarray
+        Its time [s].
+    time_in_avoidance : ndarray
+        Time with the switch on [s].
+    duration : ndarray
+        Time flown (shorter after an early stop) [s].
+    max_deviation : ndarray
+        Largest cross-track deviation from the nominal path [m].
+    path_length : ndarray
+        Path length flown [m].
+    extra_path_length : ndarray
+        Path flown less the progress along a straight nominal path [m] (NaN: curved path).
+    first_detection : ndarray
+        First switch-on time [s] (inf: never).
+    steps : ndarray of int
+        Control steps flown.
+    """
 
     min_distance: np.ndarray
     time_of_min_distance: np.ndarray
@@ -153,7 +185,19 @@ class BatchSummary:
 
 
 def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
-    """Fly ``batch`` (see :func:`fly`) and return its per-encounter results by name."""
+    """Fly ``batch`` (see :func:`fly`) and return its per-encounter results by name.
+
+    Parameters
+    ----------
+    batch : Batch
+        Lowered encounters.
+    threads : int, optional
+        Numba threads (default all).
+
+    Returns
+    -------
+    BatchSummary
+    """
     s = fly(batch, threads).summaries
     dt = batch.dt
     steps = s[:, SUMMARY.steps]

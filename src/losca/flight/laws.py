@@ -21,6 +21,7 @@ import numpy as np
 
 from ..core.dispatch import FULL_INFO, KERNEL_LAWS, LOS, KernelLaw
 from ..errors import ScenarioError
+from ..version import __version__
 
 __all__ = ["FULL_INFO", "LOS", "Law", "LawChoice", "Param", "law_names", "get_law", "make_law", "parse_law", "parse_laws", "register_law"]
 
@@ -126,8 +127,6 @@ class Law:
             source = inspect.getsource(module) if module is not None else inspect.getsource(function)
         except (OSError, TypeError):
             source = repr(function.__code__.co_code) + repr(function.__code__.co_consts)
-        from .. import __version__
-
         text = "\n".join([self.name, self.kind, function.__qualname__, source, repr(tuple(self.params)), repr(self.memory), __version__])
         return f"{self.name}@{hashlib.sha256(text.encode()).hexdigest()[:16]}"
 
@@ -217,7 +216,17 @@ def law_names() -> list[str]:
 
 
 def get_law(name: str) -> Law:
-    """The registered law ``name``."""
+    """The registered law ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Its registry name.
+
+    Returns
+    -------
+    Law
+    """
     _load()
     if name not in _REGISTRY:
         raise ScenarioError(f"unknown law {name!r}: choose one of {', '.join(_REGISTRY)} (see `losca laws`)")
@@ -226,7 +235,15 @@ def get_law(name: str) -> Law:
 
 @dataclass(frozen=True)
 class LawChoice:
-    """A registered law with validated parameter values."""
+    """A registered law with validated parameter values (build it with :func:`make_law` or :func:`parse_law`).
+
+    Parameters
+    ----------
+    law : Law
+        The registered law.
+    params : dict
+        Every parameter's value by name: floats in the declared unit, choice names as strings.
+    """
 
     law: Law
     params: dict
@@ -260,7 +277,24 @@ class LawChoice:
 
 
 def make_law(name: str, **params) -> LawChoice:
-    """The law ``name`` with ``params`` (every other parameter at its default), validated."""
+    """The law ``name`` with ``params`` (every other parameter at its default), validated.
+
+    Parameters
+    ----------
+    name : str
+        A registered law (``losca laws``).
+    **params : float or str
+        Parameter values in the declared units (numbers may be given as strings).
+
+    Returns
+    -------
+    LawChoice
+
+    Raises
+    ------
+    ScenarioError
+        Unknown law or parameter, a value outside its bounds or choices.
+    """
     law = get_law(name)
     values = {k: v.default for k, v in law.params.items()}
     for key, value in params.items():
@@ -271,7 +305,17 @@ def make_law(name: str, **params) -> LawChoice:
 
 
 def parse_law(text: str) -> LawChoice:
-    """``name`` or ``name:key=value:key=value`` (e.g. ``biased:beta=0.4:policy=shortest``)."""
+    """A law from its text form, as the CLI's ``--law`` and ``--laws`` take it.
+
+    Parameters
+    ----------
+    text : str
+        ``name`` or ``name:key=value:key=value`` (e.g. ``biased:beta=0.4:policy=shortest``).
+
+    Returns
+    -------
+    LawChoice
+    """
     name, *pairs = str(text).strip().split(":")
     params = {}
     for pair in pairs:
@@ -283,8 +327,18 @@ def parse_law(text: str) -> LawChoice:
 
 
 def parse_laws(text: str) -> list[LawChoice]:
-    """Comma-separated laws; ``all`` is every registered law with its defaults. A law given twice
-    with the same values counts once."""
+    """Several laws from their text form.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated laws (see :func:`parse_law`); ``all`` is every registered law with its
+        defaults. A law given twice with the same values counts once.
+
+    Returns
+    -------
+    list of LawChoice
+    """
     if text.strip() == "all":
         return [make_law(name) for name in law_names()]
     laws: dict[str, LawChoice] = {}

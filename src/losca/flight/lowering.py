@@ -28,7 +28,24 @@ NO_LAW = "none"
 
 
 def nominal_path(x: float, y: float, heading: float, speed: float, turn_rate: float) -> dict:
-    """The nominal path (line or circle) the cross-track deviation is measured from (RUN path_* fields)."""
+    """The nominal path (line or circle) the cross-track deviation is measured from.
+
+    Parameters
+    ----------
+    x, y : float
+        A point of the path [m] (the start).
+    heading : float
+        Heading there [rad].
+    speed : float
+        Speed along it [m/s].
+    turn_rate : float
+        Constant turn rate [rad/s] (0: a straight line).
+
+    Returns
+    -------
+    dict
+        The RUN fields path_x, path_y [m], path_ux, path_uy, path_radius [m].
+    """
     if turn_rate == 0.0 or speed == 0.0:
         return {"path_x": x, "path_y": y, "path_ux": math.cos(heading), "path_uy": math.sin(heading), "path_radius": 0.0}
     radius = speed / turn_rate
@@ -74,14 +91,46 @@ def uav_rows(uav, n: int) -> tuple[np.ndarray, dict, dict]:
 
 
 def run_rows(control_rate: float, path: dict, n: int, *, stop_range=math.inf, stop_after=0.0, stop_distance=0.0) -> np.ndarray:
-    """Run rows (layout RUN): control period, exact coasting on, the early stop [m, s], the nominal path."""
+    """Run rows (layout :data:`~losca.core.engine.RUN`), with exact coasting on.
+
+    Parameters
+    ----------
+    control_rate : float
+        Control rate [Hz].
+    path : dict
+        The nominal path (:func:`nominal_path`).
+    n : int
+        Encounters.
+    stop_range : float or ndarray
+        Early stop once the range opens beyond it [m] (inf: never) ...
+    stop_after : float or ndarray
+        ... from this time on [s].
+    stop_distance : float or ndarray
+        Early stop once the range falls below it [m] (0: never).
+
+    Returns
+    -------
+    ndarray (n, len(RUN))
+    """
     values = {"dt": 1.0 / control_rate, "coast": 1.0, "stop_range": stop_range, "stop_after": stop_after, "stop_distance": stop_distance, **path}
     return np.broadcast_to(pack(K.RUN, values), (n, len(K.RUN))).copy()
 
 
 @dataclass(frozen=True)
 class Guidance:
-    """The guidance of one arm: the law and the rows of its parameters, the switch and the sensor."""
+    """The guidance of one arm of N encounters.
+
+    Parameters
+    ----------
+    law : LawChoice
+        The law.
+    params : ndarray (N, len(law.params))
+        Its parameter rows.
+    switch : ndarray (N, len(SWITCH))
+        Switch rows (layout :data:`~losca.core.switching.SWITCH`).
+    sensor : ndarray (N, len(SENSOR))
+        Sensor rows (layout :data:`~losca.core.sensors.SENSOR`).
+    """
 
     law: LawChoice
     params: np.ndarray
@@ -99,6 +148,8 @@ def guidance_rows(
     ----------
     avoidance : losca.scenarios.schema.AvoidanceSpec or None
         The block; None (or the law ``none``) flies no avoidance: switch never on, ideal sensor.
+    n : int
+        Encounters.
     switch : dict or None
         The switch fields mode, t_on, t_off [s], latched (None: never on).
     acquire_range, release_range : float or ndarray
@@ -125,7 +176,25 @@ def guidance_rows(
 
 
 def obstacle_rows(kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.0, turn_rate_max=0.0, eta_v=0.0, eta_omega=0.0) -> np.ndarray:
-    """Obstacle rows (layout OBSTACLE) of one kind code (scalars or one value per encounter)."""
+    """Obstacle rows (layout :data:`~losca.core.engine.OBSTACLE`).
+
+    Parameters
+    ----------
+    kind : float
+        Kind code (``OBSTACLE_*`` of :mod:`losca.core.engine`).
+    n : int
+        Encounters.
+    speed, speed_min, speed_max : float or ndarray
+        Speed of a static, straight or turn-schedule obstacle; an attacker's speed limits [m/s].
+    turn_rate_max : float or ndarray
+        An attacker's turn-rate bound [rad/s].
+    eta_v, eta_omega : float or ndarray
+        An attacker's speed and turn gains (Section 4.2).
+
+    Returns
+    -------
+    ndarray (n, len(OBSTACLE))
+    """
     values = {
         "kind": kind, "speed": speed, "speed_min": speed_min, "speed_max": speed_max,
         "turn_rate_max": turn_rate_max, "eta_v": eta_v, "eta_omega": eta_omega,

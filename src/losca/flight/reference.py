@@ -24,7 +24,15 @@ __all__ = ["ReferenceSolution", "simulate_reference"]
 
 @dataclass(frozen=True, eq=False)
 class ReferenceSolution:
-    """Piecewise dense output of the continuous-time solution."""
+    """Piecewise dense output of the continuous-time solution.
+
+    Parameters
+    ----------
+    segments : list of tuple
+        (t_start [s], t_end [s], switch state, scipy ``OdeSolution``) between switch changes.
+    n_evaluations : int
+        Right-hand-side evaluations.
+    """
 
     segments: list  # (t_start, t_end, switch_on, OdeSolution)
     n_evaluations: int

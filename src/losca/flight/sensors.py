@@ -31,7 +31,33 @@ __all__ = ["PROFILES", "SensorSpec", "bearing_from_pixel", "pixel_from_azimuth",
 
 
 class SensorSpec(Spec):
-    """A bearing sensor (angles in degrees here, SI inside)."""
+    """A bearing sensor (angles in degrees here, SI inside); every field optional.
+
+    Attributes
+    ----------
+    name : str
+        Label in outputs.
+    noise_deg : float
+        Gaussian bearing noise, 1 sigma, on the camera azimuth [deg].
+    bias_deg : float
+        Constant bearing bias [deg].
+    image_width_px : int, optional
+        Image width [px]: bearings are quantised to whole pixels of a pinhole camera (None: not).
+    half_fov_deg : float
+        Half field of view [deg] (180: omnidirectional).
+    pan_limit_deg : float
+        Gimbal pan limit [deg] (0: fixed camera).
+    slew_rate_deg_s : float, optional
+        Gimbal slew rate [deg/s] (None: instantaneous).
+    frame_rate_hz : float, optional
+        Frame rate [Hz] (None: a bearing every control step).
+    latency_s : float
+        Delivery latency [s]; bearings keep their capture time stamp.
+    dropout : float
+        Stationary fraction of dropped frames, in [0, 1).
+    burst_length : float
+        Mean dropout burst length [frames] (1: independent dropouts).
+    """
 
     name: str = "custom"
     noise_deg: NonNegative = 0.0
@@ -78,7 +104,17 @@ PROFILES = {
 
 
 def sensor_profile(name: str | SensorSpec) -> SensorSpec:
-    """A built-in profile by name (``ideal``, ``camera-good``, ``camera-poor``), or ``name`` itself."""
+    """A built-in sensor profile.
+
+    Parameters
+    ----------
+    name : str or SensorSpec
+        ``ideal``, ``camera-good`` or ``camera-poor``; a :class:`SensorSpec` is returned as is.
+
+    Returns
+    -------
+    SensorSpec
+    """
     if isinstance(name, SensorSpec):
         return name
     if name not in PROFILES:
@@ -87,8 +123,20 @@ def sensor_profile(name: str | SensorSpec) -> SensorSpec:
 
 
 def sensor_rows(sensor: SensorSpec, acquire_range, release_range) -> np.ndarray:
-    """Kernel rows (layout :data:`~losca.core.sensors.SENSOR`) of ``sensor`` with the detector's
-    acquire and release ranges [m] (scalars or one per encounter)."""
+    """Kernel rows (layout :data:`~losca.core.sensors.SENSOR`, SI) of a sensor.
+
+    Parameters
+    ----------
+    sensor : SensorSpec
+        The sensor.
+    acquire_range, release_range : float or ndarray
+        The detector's acquire and release ranges [m] (scalars or one per encounter).
+
+    Returns
+    -------
+    ndarray
+        One row, or one per encounter.
+    """
     return pack(
         SENSOR,
         {

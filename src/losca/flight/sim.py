@@ -18,7 +18,20 @@ __all__ = ["SimulationResult", "avoidance_intervals", "fly_single", "simulate"]
 
 
 def avoidance_intervals(t: np.ndarray, switch: np.ndarray) -> list[tuple[float, float]]:
-    """Maximal [start, end] time intervals with the switch on [s]."""
+    """Maximal [start, end] time intervals with the switch on.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    switch : ndarray
+        The switch at those times (nonzero: on).
+
+    Returns
+    -------
+    list of (float, float)
+        [s].
+    """
     on = switch != 0.0
     edges = np.flatnonzero(np.diff(np.concatenate(([False], on, [False])).astype(np.int8)))
     starts, ends = edges[::2], edges[1::2]
@@ -29,7 +42,26 @@ def avoidance_intervals(t: np.ndarray, switch: np.ndarray) -> list[tuple[float, 
 class SimulationResult:
     """A flown scenario: the time series at the control rate and its summary.
 
-    ``data`` maps each name of :data:`losca.core.engine.RECORD_COLUMNS` to an array.
+    Parameters
+    ----------
+    scenario_id : str
+        The scenario's id.
+    obstacle_speed : float or None
+        The straight or turn-schedule obstacle's speed [m/s] (None for the others).
+    avoidance : bool
+        Whether avoidance was flown.
+    law, sensor : str
+        The law's label (``biased:beta=0.5``) and the sensor's name.
+    safety_distance : float
+        d_sf [m].
+    data : dict of str to ndarray
+        Each column of :data:`losca.core.engine.RECORD_COLUMNS` at the control rate (SI).
+    min_distance : float
+        Minimum distance over every hold's relative chord [m].
+    time_of_min_distance : float
+        Its time [s].
+    avoidance_intervals : list of (float, float)
+        Maximal intervals with the switch on [s].
     """
 
     scenario_id: str
@@ -117,6 +149,13 @@ def simulate(
 
 def fly_single(batch: Batch, j: int = 0) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Encounter ``j`` of ``batch`` flown as a one-row batch with recording.
+
+    Parameters
+    ----------
+    batch : Batch
+        Lowered encounters.
+    j : int
+        The encounter to fly.
 
     Returns
     -------

@@ -1,8 +1,9 @@
 """Parameters shared by the built-in laws' declarations."""
 
+from .. import defaults as D
 from ..flight.laws import Param
 
-K = Param(1.1, 1e-6, 100.0, "1/s", "gain k of Eq. (7)")
+K = Param(D.GAIN, 1e-6, 100.0, "1/s", "gain k of Eq. (7)")
 TAU = Param(0.5, 0.0, 60.0, "s", "time constant of the bearing-rate filter")
 POLICY_DOC = "side at activation: fixed, shortest turn, or pass-behind (sign of lambda_dot)"
 POLICY = Param("fixed", doc=POLICY_DOC, choices=("fixed", "shortest", "pass-behind"))

@@ -4,7 +4,7 @@ from numba import njit
 
 from ..core.laws import tangent_step
 from ..flight.laws import Law, Param
-from ._common import K, POLICY, SIDE, TANGENT_MEMORY, TAU
+from ._common import POLICY, SIDE, TANGENT_MEMORY, TAU, K
 
 
 @njit(cache=True)

@@ -4,7 +4,7 @@ from numba import njit
 
 from ..core.laws import tangent_step
 from ..flight.laws import Law
-from ._common import BETA, K, POLICY, SIDE, TANGENT_MEMORY, TAU, fixed_side
+from ._common import BETA, POLICY, SIDE, TANGENT_MEMORY, TAU, K, fixed_side
 
 
 @njit(cache=True)

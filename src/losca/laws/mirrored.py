@@ -4,7 +4,7 @@ from numba import njit
 
 from ..core.laws import tangent_step
 from ..flight.laws import Law, Param
-from ._common import K, POLICY_DOC, SIDE_DOC, TANGENT_MEMORY, TAU, fixed_side
+from ._common import POLICY_DOC, SIDE_DOC, TANGENT_MEMORY, TAU, K, fixed_side
 
 
 @njit(cache=True)

@@ -4,7 +4,7 @@ from numba import njit
 
 from ..core.laws import SIDE_FIXED, tangent_step
 from ..flight.laws import Law
-from ._common import K, TAU, TANGENT_MEMORY
+from ._common import TANGENT_MEMORY, TAU, K
 
 
 @njit(cache=True)

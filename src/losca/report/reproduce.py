@@ -8,17 +8,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plots
+from .. import defaults as D
+from ..flight.sim import SimulationResult, simulate
 from ..jsonio import write_json
-from ..theory.certificate import Certificate, CertificateInputs, certify
 from ..scenarios import load_scenario
 from ..scenarios.schema import Scenario
-from ..flight.sim import SimulationResult, simulate
+from ..theory.certificate import Certificate, CertificateInputs, certify
+from . import plots
 
 __all__ = ["Claim", "Reproduction", "reproduce", "PAPER_OBSTACLE_SPEEDS"]
 
 PAPER_OBSTACLE_SPEEDS = (0.0, 10.0, 18.0, 23.0)  # Fig. 3a-d [m/s]
-PAPER_CERTIFICATE = CertificateInputs(cd=0.3033, eta0=0.2, detection_radius=1155.0)  # Section 4.1
+PAPER_CERTIFICATE = CertificateInputs(cd=0.3033, eta0=D.ETA0, detection_radius=D.DETECTION_RADIUS)  # Section 4.1
 SCENARIO_1, SCENARIO_2 = "paper-scenario-1-v1", "paper-scenario-2-v1"
 ETA_NEIGHBOURHOOD = 0.1  # [rad]: our reading of "a neighbourhood of zero"
 ETA_WINDOW = 60.0  # [s]: the final window over which |eta| is measured

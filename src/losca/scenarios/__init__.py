@@ -25,6 +25,15 @@ def builtin_ids() -> list[str]:
 def load_scenario(name: str | Path) -> Scenario:
     """Load a built-in scenario by id, or any TOML file by path.
 
+    Parameters
+    ----------
+    name : str or Path
+        A built-in id (``losca scenarios``) or a path to a scenario TOML file.
+
+    Returns
+    -------
+    Scenario
+
     Raises
     ------
     ScenarioError

@@ -9,10 +9,12 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
+from .. import defaults as D
 from ..errors import ScenarioError
 from ..flight.laws import LawChoice, make_law
 from ..flight.sensors import SensorSpec, sensor_profile
 from ..spec import NonNegative, Positive, Spec, validate
+
 
 class SimulationSpec(Spec):
     """Horizon and controller rate."""
@@ -35,12 +37,12 @@ class VirtualTargetTask(Spec):
     x: float = 0.0
     y: float = 0.0
     heading: float = 0.0
-    speed: Positive = 23.0
+    speed: Positive = D.UAV_SPEED
     turn_rate: float = 0.1
     eta_v: Positive = 10.0
     eta_omega: Positive = 10.0
     m: Positive = 7.0
-    turn_rate_max: Positive = 0.2
+    turn_rate_max: Positive = D.TURN_RATE_MAX
 
 
 class UavSpec(Spec):
@@ -49,10 +51,10 @@ class UavSpec(Spec):
     x: float = 0.0
     y: float = 0.0
     heading: float = 0.0
-    speed: NonNegative = 23.0
-    speed_min: NonNegative = 18.0
-    speed_max: NonNegative = 32.0
-    turn_rate_max: Positive = 0.2
+    speed: NonNegative = D.UAV_SPEED
+    speed_min: NonNegative = D.UAV_SPEED_MIN
+    speed_max: NonNegative = D.UAV_SPEED_MAX
+    turn_rate_max: Positive = D.TURN_RATE_MAX
     task: Annotated[Union[StraightTask, VirtualTargetTask], Field(discriminator="kind")]
 
     @model_validator(mode="after")
@@ -144,9 +146,9 @@ class AttackerObstacle(Spec):
     x: float
     y: float
     heading: float
-    speed_min: NonNegative = 18.0
-    speed_max: NonNegative = 32.0
-    turn_rate_max: Positive = 0.2
+    speed_min: NonNegative = D.UAV_SPEED_MIN
+    speed_max: NonNegative = D.UAV_SPEED_MAX
+    turn_rate_max: Positive = D.TURN_RATE_MAX
     eta_v: Positive = 10.0
     eta_omega: Positive = 10.0
 
@@ -252,7 +254,7 @@ class Scenario(Spec):
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
     title: str = ""
     reconstruction: str = ""
-    safety_distance: Positive = 50.0
+    safety_distance: Positive = D.SAFETY_DISTANCE
     simulation: SimulationSpec
     uav: UavSpec
     obstacle: ObstacleSpec

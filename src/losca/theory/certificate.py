@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .. import defaults as D
 from ..errors import ParameterError
 
 __all__ = ["MODES", "CertificateInputs", "Certificate", "Condition", "certify"]
@@ -34,12 +35,12 @@ class CertificateInputs:
     detection_radius : R of Eq. (8) [m], optional;  eta0 : eta(t0) of Eq. (8) [rad], optional
     """
 
-    k: float = 1.1
-    vr: float = 23.0
-    vr_min: float = 18.0
-    vr_max: float = 32.0
-    dd: float = 40.0
-    dsf: float = 50.0
+    k: float = D.GAIN
+    vr: float = D.UAV_SPEED
+    vr_min: float = D.UAV_SPEED_MIN
+    vr_max: float = D.UAV_SPEED_MAX
+    dd: float = D.DD
+    dsf: float = D.SAFETY_DISTANCE
     btr: float = 0.0
     cd: float | None = None
     lambda_v: float | None = None

@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import minimize
 
-from .certificate import Certificate, CertificateInputs, certify
 from ..errors import ParameterError
+from .certificate import Certificate, CertificateInputs, certify
 
 __all__ = ["Design", "DesignResult", "design_search"]
 

@@ -18,9 +18,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .certificate import CertificateInputs, certify
+from .. import defaults as D
 from ..evaluation.encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
 from ..flight.engine import run_batch
+from .certificate import CertificateInputs, certify
 from .falsify import falsify
 
 __all__ = ["REGIONS", "Envelope", "compute_envelope", "empirical_speed_limit", "empirical_worst_case"]
@@ -78,7 +79,7 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
     detection at R (``law`` / ``sensor``: a :class:`~losca.flight.laws.LawChoice` / sensor overriding the
     paper law and the ideal sensor). The obstacle is on an exact collision course whose CPA lies far enough ahead that
     the detector acquires at range R (as a camera would, not already inside it)."""
-    uav_speed = 23.0
+    uav_speed = D.UAV_SPEED
     rel = np.linspace(-math.pi, math.pi, headings, endpoint=False)
     rr, vv, hh = np.meshgrid(radii, speeds, rel, indexing="ij")
     closing = np.hypot(vv * np.cos(hh) - uav_speed, vv * np.sin(hh))
@@ -107,9 +108,9 @@ def compute_envelope(
     inputs: CertificateInputs | None = None,
     radii: np.ndarray | None = None,
     speeds: np.ndarray | None = None,
-    eta0: float = 0.2,
+    eta0: float = D.ETA0,
     headings: int = 72,
-    turn_rate_max: float = 0.2,
+    turn_rate_max: float = D.TURN_RATE_MAX,
     law=None,
     sensor=None,
 ) -> Envelope:
@@ -131,12 +132,12 @@ def compute_envelope(
     return Envelope(radii, speeds, regions, worst, base.dsf, eta0, numerical)
 
 
-def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = 32.0, law=None, sensor=None) -> float:
+def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = D.UAV_SPEED_MAX, law=None, sensor=None) -> float:
     """Largest V_o (to ``tolerance``) below which every tested speed keeps the worst heading's minimum
-    distance at least d_sf = 50 m, for detection at ``radius``: a 0.5 m/s scan, then bisection."""
+    distance at least d_sf, for detection at ``radius``: a 0.5 m/s scan, then bisection."""
     scan = np.arange(0.0, top + 1e-9, 0.5)
     worst = empirical_worst_case(np.array([radius]), scan, headings, law, sensor)[0]
-    unsafe = np.flatnonzero(worst < 50.0)
+    unsafe = np.flatnonzero(worst < D.SAFETY_DISTANCE)
     if unsafe.size == 0:
         return top
     if unsafe[0] == 0:
@@ -144,7 +145,7 @@ def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float =
     lo, hi = scan[unsafe[0] - 1], scan[unsafe[0]]
     while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
-        if empirical_worst_case(np.array([radius]), np.array([mid]), headings, law, sensor)[0, 0] >= 50.0:
+        if empirical_worst_case(np.array([radius]), np.array([mid]), headings, law, sensor)[0, 0] >= D.SAFETY_DISTANCE:
             lo = mid
         else:
             hi = mid

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from .certificate import Certificate, CertificateInputs, certify
+from .. import defaults as D
 from ..core.lyapunov import boundary_rate, grid_max_rate
 from ..errors import ParameterError
+from .certificate import Certificate, CertificateInputs, certify
 
 __all__ = ["Counterexample", "Falsification", "boundary_max_rate", "falsify"]
 
@@ -121,7 +122,7 @@ def falsify(
     mode: str = "strict",
     *,
     claimed_obstacle_speed: float | None = None,
-    turn_rate_max: float = 0.2,
+    turn_rate_max: float = D.TURN_RATE_MAX,
     grid: tuple[int, int, int] = (181, 121, 5),
     tolerance: float = 1e-4,
 ) -> Falsification:

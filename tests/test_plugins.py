@@ -1,0 +1,130 @@
+"""Laws users write: registered from outside the package (a Python call, an entry point), flown by
+run, campaign and compare, and bit for bit the same as the built-in law they reproduce."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba import njit
+
+import losca
+from losca import Law, Param, ScenarioError, load_scenario, make_law, register_law, simulate
+from losca.core.engine import RECORD_COLUMNS
+from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
+from losca.evaluation.compare import compare_laws
+from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
+from losca.scenarios import _builtin_files
+from tests.plugin_law import ABEAM, PAPER_AGAIN
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def registered():
+    for law in (ABEAM, PAPER_AGAIN):
+        register_law(law, replace=True)
+
+
+def test_user_law_equals_the_builtin_bit_for_bit(scenario1):
+    for speed in (10.0, 23.0):
+        ours = simulate(scenario1, obstacle_speed=speed, law="tests-paper")
+        builtin = simulate(scenario1, obstacle_speed=speed, law="paper")
+        for name in RECORD_COLUMNS:
+            assert ours.data[name].tobytes() == builtin.data[name].tobytes(), name
+
+
+def test_user_law_in_campaign_and_compare_equals_the_builtin(tmp_path):
+    spec = load_campaign_spec("straight-line-v1")
+    data = spec.model_dump(mode="json")
+    data["id"] = "user-law-v1"
+    data["avoidance"]["law"] = "tests-paper"
+    data["shard_size"] = 300
+    ours = run_campaign(plan_campaign(campaign_from_dict(data), 300, 4), tmp_path / "ours")
+    data["avoidance"]["law"] = "paper"
+    theirs = run_campaign(plan_campaign(campaign_from_dict(data), 300, 4), tmp_path / "theirs")
+    a = read_shard(shard_path(tmp_path / "ours", 0), ours.plan.fingerprint, 0, 300)
+    b = read_shard(shard_path(tmp_path / "theirs", 0), theirs.plan.fingerprint, 0, 300)
+    assert a.keys() == b.keys() and all(a[k].tobytes() == b[k].tobytes() for k in a)
+    assert ours.summary["risk_ratio"] == theirs.summary["risk_ratio"] > 0
+    results = compare_laws(spec, [make_law("paper"), make_law("tests-paper"), make_law("abeam")], None, 400, 2)
+    assert results[0].summary == results[1].summary
+    assert 0.0 <= results[2].summary["risk_ratio"] < 1.0  # the abeam law avoids something
+
+
+def test_every_law_and_sensor_flies_a_scenario(scenario1):
+    for name in losca.law_names():
+        for sensor in ("ideal", "camera-good", "camera-poor"):
+            result = simulate(scenario1, obstacle_speed=10.0, law=name, sensor=sensor)
+            assert np.isfinite(result.min_distance) and result.law == name and result.sensor == sensor
+
+
+def test_registration_checks_the_signature():
+    @njit
+    def peeking(t, psi_r, v_r, rel_x, rel_y, stamp, valid, active, params, memory):
+        return 0.0, memory
+
+    with pytest.raises(ScenarioError, match=r"a 'los' command takes \(t, psi_r, v_r, bearing, stamp, valid, active, params, memory\)"):
+        register_law(Law("peeking", peeking))
+    with pytest.raises(ScenarioError, match="must be a numba.njit function"):
+        register_law(Law("plain", lambda t, psi_r, v_r, bearing, stamp, valid, active, params, memory: (0.0, memory)))
+    with pytest.raises(ScenarioError, match="is registered already"):
+        register_law(Law("paper", PAPER_AGAIN.command, params=PAPER_AGAIN.params, memory=PAPER_AGAIN.memory))
+    with pytest.raises(ScenarioError, match="needs low <= default <= high"):
+        register_law(Law("bounds", ABEAM.command, params={"k": Param(20.0, 0.0, 10.0), "offset": ABEAM.params["offset"]}, memory=ABEAM.memory))
+
+
+def _plugin_environment(tmp_path):
+    """A distribution on the path whose ``losca.laws`` entry point names the law in tests/plugin_law.py."""
+    site = tmp_path / "site"
+    info = site / "losca_user_laws-1.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: losca-user-laws\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[losca.laws]\nabeam = tests.plugin_law:ABEAM\n")
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)])}
+
+
+def test_entry_point_law_reaches_the_cli(tmp_path):
+    env = _plugin_environment(tmp_path)
+    laws = subprocess.run([sys.executable, "-m", "losca", "laws", "--json"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert laws.returncode == 0, laws.stderr
+    assert json.loads(laws.stdout)["abeam"]["params"]["offset"]["unit"] == "rad"
+    run = subprocess.run(
+        [sys.executable, "-m", "losca", "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--law", "abeam:offset=2.0", "--out", "r", "--json"],
+        capture_output=True, text=True, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(run.stdout)
+    expected = simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0, law="abeam:offset=2.0")
+    assert summary["law"] == "abeam:offset=2" and summary["min_distance"] == expected.min_distance
+    compare = subprocess.run(
+        [sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "paper,abeam", "--n", "200", "--out", "c", "--json"],
+        capture_output=True, text=True, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert compare.returncode == 0, compare.stderr
+    assert set(json.loads(compare.stdout)) == {"paper", "abeam"}
+    spec = tmp_path / "abeam.toml"
+    spec.write_text(_builtin_files("campaigns")["straight-line-v1"].read_text().replace('law = "paper"\nparams = { k = 1.1 }', 'law = "abeam"\nparams = { k = 1.0 }').replace('id = "straight-line-v1"', 'id = "abeam-v1"'))
+    campaign = subprocess.run(
+        [sys.executable, "-m", "losca", "campaign", str(spec), "--n", "200", "--out", "k", "--json"], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert campaign.returncode == 0, campaign.stderr
+    assert json.loads(campaign.stdout)["encounters"] == 200
+
+
+def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
+    text = _builtin_files()["paper-scenario-1-v1"].read_text()
+    file = tmp_path / "biased.toml"
+    file.write_text(text.replace('law = "paper"\nparams = { k = 1.1 }', 'law = "biased"\nparams = { beta = 0.5 }\nsensor = "camera-good"'))
+    runs = {}
+    for name, args in (("flags", ["paper-scenario-1-v1", "--law", "biased:beta=0.5", "--sensor", "camera-good"]), ("file", [str(file)])):
+        proc = subprocess.run(
+            [sys.executable, "-m", "losca", "run", *args, "--obstacle-speed", "18", "--out", name], capture_output=True, text=True, cwd=tmp_path
+        )
+        assert proc.returncode == 0, proc.stderr
+        runs[name] = (tmp_path / name / "timeseries.csv").read_bytes()
+    assert runs["flags"] == runs["file"]
+    assert json.loads((tmp_path / "flags" / "summary.json").read_text())["law"] == "biased:beta=0.5"
