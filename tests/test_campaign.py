@@ -1,8 +1,8 @@
 """Encounter model, batch engine, campaign determinism, resume and shard integrity."""
 
 import json
-import re
 import os
+import re
 import signal
 import subprocess
 import sys

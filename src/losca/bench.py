@@ -1,7 +1,8 @@
 """``losca bench``: throughput of the engine on ``straight-line-v1`` (a benchmark, never a test).
 
 Encounter-steps are control holds integrated one by one: for the kernel figures, coasting and the early
-stop are off, so every encounter flies its full horizon step by step.
+stop are off, so every encounter flies its full horizon step by step. Kernel figures are the best of
+three runs (the machine's other load only ever slows a run down).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .flight.reference import simulate_reference
 from .flight.sim import fly_single
 
 SPEC = "straight-line-v1"
+REPEATS = 3
 USER_LAW = "bench-user-paper"
 
 
@@ -68,9 +70,14 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     def rows(b: Batch, k: int) -> Batch:
         return b.rows(slice(0, k))
 
-    one, t_one = _timed(lambda: run_batch(rows(batch, n_batch), 1))
-    every, t_all = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads()))
-    user_one, t_user = _timed(lambda: run_batch(rows(user, n_batch), 1))
+    t_one, t_user, t_all = math.inf, math.inf, math.inf
+    for _ in range(REPEATS):  # best of REPEATS, the built-in and the user law alternating
+        one, elapsed = _timed(lambda: run_batch(rows(batch, n_batch), 1))
+        t_one = min(t_one, elapsed)
+        user_one, elapsed = _timed(lambda: run_batch(rows(user, n_batch), 1))
+        t_user = min(t_user, elapsed)
+        every, elapsed = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads()))
+        t_all = min(t_all, elapsed)
     single_rows = min(20, n_batch)
     fly_single(batch, 0)
     singles, t_single = _timed(lambda: [fly_single(batch, j)[1][SUMMARY.holds] for j in range(single_rows)])

@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
+from ..core.dispatch import specialisation
 from ..core.engine import RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
 from ..errors import ParameterError
 from .laws import LawChoice
@@ -126,22 +127,23 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     summaries = np.empty((n, len(SUMMARY)))
     finals = np.empty((n, len(STATE)))
     records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))
+    arguments = (
+        batch.law.key,
+        *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
+        np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
+        np.ascontiguousarray(batch.schedule_t, dtype=np.float64).reshape(n, -1),
+        np.ascontiguousarray(batch.schedule_w, dtype=np.float64).reshape(n, -1),
+        int(batch.n_steps),
+        np.zeros(n),
+        np.ascontiguousarray(batch.seeds, dtype=np.uint64),
+        records,
+        summaries,
+        finals,
+    )
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        simulate_batch(
-            batch.law.key,
-            *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
-            np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
-            np.ascontiguousarray(batch.schedule_t, dtype=np.float64),
-            np.ascontiguousarray(batch.schedule_w, dtype=np.float64),
-            batch.n_steps,
-            np.zeros(n),
-            np.ascontiguousarray(batch.seeds, dtype=np.uint64),
-            records,
-            summaries,
-            finals,
-        )
+        specialisation(simulate_batch, batch.law.key, *arguments)(*arguments)
     finally:
         numba.set_num_threads(previous)
     return Flown(summaries, finals, records if record else None)

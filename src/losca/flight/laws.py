@@ -31,8 +31,9 @@ SIGNATURES = {
 }
 """The argument names of each kind of command, in order (units in docs/laws.md)."""
 
-BUILTIN_MODULES = ("none", "paper", "mirrored", "biased", "adaptive", "velocity_obstacle", "mvp")
 ENTRY_POINT_GROUP = "losca.laws"
+BUILTIN_ORDER = ("none", "paper", "mirrored", "biased", "adaptive", "velocity_obstacle", "mvp")
+"""Listing order of the built-in laws; a module of ``losca.laws`` not named here is listed after them."""
 
 
 @dataclass(frozen=True)
@@ -199,8 +200,12 @@ def _load() -> None:
         return
     _LOADED = True
     import importlib
+    import pkgutil
 
-    for module in BUILTIN_MODULES:
+    from .. import laws as builtin
+
+    found = [m.name for m in pkgutil.iter_modules(builtin.__path__) if not m.name.startswith("_")]
+    for module in sorted(found, key=lambda m: (BUILTIN_ORDER.index(m) if m in BUILTIN_ORDER else len(BUILTIN_ORDER), m)):
         register_law(importlib.import_module(f"losca.laws.{module}").LAW)
     for point in entry_points(group=ENTRY_POINT_GROUP):
         found = point.load()
