@@ -225,7 +225,7 @@ def test_spec_validation(changes, match):
 
 def test_cli_campaign_bad_input(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "0"], capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode == 2 and "n must be an integer >= 1 (got 0)" in proc.stderr
+    assert proc.returncode == 2 and "--n must be greater than or equal to 1 (got '0')" in proc.stderr
     assert list(tmp_path.iterdir()) == []
 
 

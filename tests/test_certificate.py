@@ -108,5 +108,5 @@ def test_cli_json_keys():
 def test_cli_bad_flag_exits_2():
     out = subprocess.run([sys.executable, "-m", "losca", "certify", "--k", "-1"], capture_output=True, text=True)
     assert out.returncode == 2
-    assert "k must be > 0" in out.stderr
+    assert "--k must be greater than or equal to 0.000001 (got '-1')" in out.stderr
     assert "Traceback" not in out.stderr

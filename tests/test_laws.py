@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from losca import simulate
@@ -48,6 +48,7 @@ def test_los_laws_cannot_read_range_or_obstacle_velocity():
         assert not FORBIDDEN & set(fn.py_func.__code__.co_names), fn.__name__
 
 
+@settings(deadline=None)
 @given(finite, finite, angle, finite, finite, angle)
 def test_tracking_laws_saturate(xr, yr, psir, xv, yv, psiv):
     v = tracking_speed(xr, yr, psir, xv, yv, psiv, 23.0, 10.0, 18.0, 32.0)

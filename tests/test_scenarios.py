@@ -110,7 +110,7 @@ def test_bad_toml(tmp_path):
 
 
 def test_obstacle_speed_override_checks():
-    with pytest.raises(ScenarioError, match="obstacle_speed must be a finite number >= 0"):
+    with pytest.raises(ScenarioError, match=r"obstacle_speed must lie in \[0, 1000\] m/s \(got -1.0\)"):
         lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=-1.0)
     with pytest.raises(ScenarioError, match="applies to 'straight' and 'turn-schedule'"):
         lower_scenario(load_scenario("paper-scenario-2-v1"), obstacle_speed=5.0)

@@ -1,9 +1,12 @@
-"""The ``losca`` command line. Errors print one line, no traceback, and exit with code 2."""
+"""The ``losca`` command line. Errors print one line, no traceback, and exit with code 2; nothing is
+written when a command refuses its input."""
 
 from __future__ import annotations
 
 import sys
 import time
+from contextlib import contextmanager
+from enum import Enum
 from pathlib import Path
 from typing import Optional
 
@@ -13,14 +16,51 @@ from rich.table import Table
 
 from . import defaults as D
 from .errors import LoscaError
+from .version import __version__
 
 app = typer.Typer(
     help="UAV collision avoidance from the line-of-sight angle alone (Cichella et al., 2017).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
 console = Console(markup=False, highlight=False)
+
+
+class Format(str, Enum):
+    csv = "csv"
+    parquet = "parquet"
+
+
+class Mode(str, Enum):
+    paper = "paper"
+    strict = "strict"
+
+
+class Profile(str, Enum):
+    ideal = "ideal"
+    camera_good = "camera-good"
+    camera_poor = "camera-poor"
+
+
+class Aircraft(str, Enum):
+    J3Cub = "J3Cub"
+    c172p = "c172p"
+    c172x = "c172x"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"losca {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """UAV collision avoidance from the line-of-sight angle alone (Cichella et al., 2017)."""
 
 
 def _print_json(obj) -> None:
@@ -38,73 +78,136 @@ def _print_mapping(title: str, mapping: dict, skip: tuple[str, ...] = ()) -> Non
     console.print(table)
 
 
+def _output_folder(out: Path, force: bool) -> Path:
+    """Check ``out`` before any work, writing nothing: not a file, not under a file, empty or new (or
+    ``--force``), and writable (or creatable)."""
+    import os
+
+    for parent in (out, *out.parents):
+        if parent.exists() and not parent.is_dir():
+            raise LoscaError(f"--out {out}: {parent} is a file, not a folder; choose another --out")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise LoscaError(f"--out {out} is not empty; pass --force to write into it, or choose another --out")
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise LoscaError(f"--out {out}: {existing} is not writable")
+    return out
+
+
+def _written(write, out: Path):
+    """Run ``write()``; a file-system failure (disk full, a race on the folder) is one line, not a traceback."""
+    try:
+        return write()
+    except OSError as exc:
+        raise LoscaError(f"--out {out}: cannot write ({exc.strerror or type(exc).__name__}: {exc.filename or ''})") from None
+
+
+@contextmanager
+def _progress(description: str, total: int, quiet: bool):
+    """A progress bar with rate and ETA on a terminal (nothing otherwise); yields ``advance(done)``."""
+    if quiet or not console.is_terminal or total <= 0:
+        yield lambda done: None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    start = time.perf_counter()
+    bar = Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]:.3g}/s"),
+        TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=True,
+    )  # fmt: skip
+    task = bar.add_task(description, total=total, rate=0.0)
+    bar.start()
+    try:
+        yield lambda done: bar.update(task, completed=done, rate=done / max(time.perf_counter() - start, 1e-9))
+    finally:
+        bar.stop()
+
+
+def _law_and_sensor(law: Optional[str], sensor: Optional[Profile]):
+    from .flight.laws import parse_law
+    from .flight.sensors import sensor_profile
+
+    return (parse_law(law) if law is not None else None), (sensor_profile(sensor.value) if sensor is not None else None)
+
+
 @app.command()
-def scenarios() -> None:
-    """List the built-in scenarios."""
+def scenarios(as_json: bool = typer.Option(False, "--json", help="Print id -> title as JSON.")) -> None:
+    """List the built-in scenarios and campaign specs."""
+    from .evaluation.encounters import builtin_campaign_ids, load_campaign_spec
     from .scenarios import builtin_ids, load_scenario
 
-    table = Table("id", "title")
-    for sid in builtin_ids():
-        table.add_row(sid, load_scenario(sid).title)
-    console.print(table)
+    found = {sid: load_scenario(sid).title for sid in builtin_ids()}
+    specs = {cid: load_campaign_spec(cid).title for cid in builtin_campaign_ids()}
+    if as_json:
+        _print_json({"scenarios": found, "campaigns": specs})
+        return
+    for title, entries in (("Scenarios (losca run, losca sixdof)", found), ("Campaign specs (losca campaign, losca compare)", specs)):
+        table = Table("id", "title", title=title)
+        for key, value in entries.items():
+            table.add_row(key, value)
+        console.print(table)
 
 
 @app.command()
 def run(
     scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
-    obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    obstacle_speed: Optional[float] = typer.Option(None, min=0.0, max=1000.0, help="Override the obstacle speed [m/s]."),
     law: Optional[str] = typer.Option(None, "--law", help="Override the scenario's law: name or name:key=value:... (see `losca laws`)."),
-    sensor: Optional[str] = typer.Option(None, "--sensor", help="Override the scenario's sensor: ideal, camera-good, camera-poor."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Override the scenario's sensor."),
     no_avoidance: bool = typer.Option(False, "--no-avoidance", help="Fly the nominal task only."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/<id>)."),
-    fmt: str = typer.Option("csv", "--format", help="Time-series format: csv or parquet."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    fmt: Format = typer.Option(Format.csv, "--format", help="Time-series format."),
+    fail_on_violation: bool = typer.Option(False, "--fail-on-violation", help="Exit 1 when the run loses d_sf."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Fly one scenario; write the time series and summary.json."""
-    from .flight.laws import parse_law
-    from .flight.sensors import sensor_profile
     from .flight.sim import simulate
     from .scenarios import load_scenario
 
-    if fmt not in ("csv", "parquet"):
-        raise LoscaError(f"--format must be 'csv' or 'parquet' (got {fmt!r})")
     spec = load_scenario(scenario)
-    chosen = parse_law(law) if law is not None else None
-    sensor_spec = sensor_profile(sensor) if sensor is not None else None
+    chosen, sensor_spec = _law_and_sensor(law, sensor)
+    folder = _output_folder(out or Path("losca-out") / spec.id, force)
+    if fmt is Format.parquet:
+        from .extras import require
+
+        require("pyarrow", "Parquet time series")
     result = simulate(spec, obstacle_speed=obstacle_speed, avoidance=not no_avoidance, law=chosen, sensor=sensor_spec)
-    files = result.write(out or Path("losca-out") / spec.id, fmt)
+    files = _written(lambda: result.write(folder, fmt.value), folder)
     summary = result.summary()
     if as_json:
         _print_json(summary)
-        return
-    table = Table(title=f"{spec.id}" + (" (no avoidance)" if no_avoidance else f" ({result.law}, sensor {result.sensor})"))
-    table.add_column("quantity")
-    table.add_column("value", justify="right")
-    table.add_row("min distance [m]", f"{result.min_distance:.2f}")
-    table.add_row("time of min distance [s]", f"{result.time_of_min_distance:.2f}")
-    table.add_row("safety distance [m]", f"{result.safety_distance:g}")
-    table.add_row("kept", "yes" if summary["safety_distance_kept"] else "NO")
-    table.add_row("avoidance intervals [s]", ", ".join(f"[{a:g}, {b:g}]" for a, b in result.avoidance_intervals) or "none")
-    console.print(table)
-    console.print("wrote " + ", ".join(str(f) for f in files))
+    else:
+        table = Table(title=f"{spec.id}" + (" (no avoidance)" if no_avoidance else f" ({result.law}, sensor {result.sensor})"))
+        table.add_column("quantity")
+        table.add_column("value", justify="right")
+        table.add_row("min distance [m]", f"{result.min_distance:.2f}")
+        table.add_row("time of min distance [s]", f"{result.time_of_min_distance:.2f}")
+        table.add_row("safety distance [m]", f"{result.safety_distance:g}")
+        table.add_row("kept", "yes" if summary["safety_distance_kept"] else "NO")
+        table.add_row("avoidance intervals [s]", ", ".join(f"[{a:g}, {b:g}]" for a, b in result.avoidance_intervals) or "none")
+        console.print(table)
+        console.print("wrote " + ", ".join(str(f) for f in files))
+    if fail_on_violation and not summary["safety_distance_kept"]:
+        raise typer.Exit(1)
 
 
 @app.command()
 def certify(
-    k: float = typer.Option(D.GAIN, "--k", help="Gain k of Eq. (7) [1/s]."),
-    vr: float = typer.Option(D.UAV_SPEED, "--vr", help="Nominal UAV speed V_r [m/s]."),
-    vr_min: float = typer.Option(D.UAV_SPEED_MIN, "--vr-min", help="V_r,min [m/s]."),
-    vr_max: float = typer.Option(D.UAV_SPEED_MAX, "--vr-max", help="V_r,max [m/s]."),
-    dd: float = typer.Option(D.DD, "--dd", help="d_d [m]."),
-    dsf: float = typer.Option(D.SAFETY_DISTANCE, "--dsf", help="Safety distance d_sf [m]."),
-    btr: float = typer.Option(0.0, "--btr", help="Tracking turn-rate bound b_tr [rad/s]."),
-    cd: Optional[float] = typer.Option(None, "--cd", help="c_d (default: the largest (16) allows)."),
-    lambda_v: Optional[float] = typer.Option(None, "--lambda-v", help="lambda_v (default: from the divisor)."),
-    lambda_v_divisor: float = typer.Option(20.0, "--lambda-v-divisor", help="lambda_v = lambda_min(W)/(divisor lambda_max(P))."),
-    vo_max: float = typer.Option(0.0, "--vo-max", help="Obstacle speed bound V_o,max tested in (11) [m/s]."),
-    detection_radius: Optional[float] = typer.Option(None, "--detection-radius", help="Detection radius R [m] for (8)."),
-    eta0: Optional[float] = typer.Option(None, "--eta0", help="eta(t0) [rad] for (8)."),
-    mode: str = typer.Option("paper", "--mode", help="paper (the paper's reading) or strict (level-set, worst V_r)."),
+    k: float = typer.Option(D.GAIN, "--k", min=1e-6, max=100.0, help="Gain k of Eq. (7) [1/s], in [1e-6, 100]."),
+    vr: float = typer.Option(D.UAV_SPEED, "--vr", min=0.1, max=1000.0, help="Nominal UAV speed V_r [m/s]."),
+    vr_min: float = typer.Option(D.UAV_SPEED_MIN, "--vr-min", min=0.1, max=1000.0, help="V_r,min [m/s]."),
+    vr_max: float = typer.Option(D.UAV_SPEED_MAX, "--vr-max", min=0.1, max=1000.0, help="V_r,max [m/s]."),
+    dd: float = typer.Option(D.DD, "--dd", min=0.01, max=1e6, help="d_d of Lemma 1 [m]."),
+    dsf: float = typer.Option(D.SAFETY_DISTANCE, "--dsf", min=0.01, max=1e6, help="Safety distance d_sf [m]."),
+    btr: float = typer.Option(0.0, "--btr", min=0.0, max=10.0, help="Tracking turn-rate bound b_tr [rad/s]."),
+    cd: Optional[float] = typer.Option(None, "--cd", min=1e-9, max=10.0, help="c_d (default: the largest (16) allows)."),
+    lambda_v: Optional[float] = typer.Option(None, "--lambda-v", min=1e-12, max=1e3, help="lambda_v [1/s] (default: from the divisor)."),
+    lambda_v_divisor: float = typer.Option(20.0, "--lambda-v-divisor", min=2.0, max=1e6, help="lambda_v = lambda_min(W)/(divisor lambda_max(P)), divisor in [2, 1e6]."),
+    vo_max: float = typer.Option(0.0, "--vo-max", min=0.0, max=1000.0, help="Obstacle speed bound V_o,max tested in (11) [m/s]."),
+    detection_radius: Optional[float] = typer.Option(None, "--detection-radius", min=0.01, max=1e6, help="Detection radius R [m] for (8)."),
+    eta0: Optional[float] = typer.Option(None, "--eta0", min=-3.1416, max=3.1416, help="eta(t0) [rad] for (8)."),
+    mode: Mode = typer.Option(Mode.paper, "--mode", help="paper (the paper's reading) or strict (level set, worst V_r)."),
     design: bool = typer.Option(False, "--design", help="Search d_d, c_d, lambda_v, k for the largest guaranteed V_o."),
     falsify: bool = typer.Option(False, "--falsify", help="Search the level-set boundary for V_dot >= 0 (exact dynamics)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
@@ -113,8 +216,7 @@ def certify(
     from .theory.certificate import MODES, CertificateInputs
     from .theory.certificate import certify as evaluate
 
-    if mode not in MODES:
-        raise LoscaError(f"--mode must be 'paper' or 'strict' (got {mode!r})")
+    mode = mode.value
     inputs = CertificateInputs(
         k=k, vr=vr, vr_min=vr_min, vr_max=vr_max, dd=dd, dsf=dsf, btr=btr, cd=cd, lambda_v=lambda_v,
         lambda_v_divisor=lambda_v_divisor, obstacle_speed=vo_max, detection_radius=detection_radius, eta0=eta0,
@@ -227,15 +329,23 @@ def _headline(cert) -> dict:
 @app.command()
 def reproduce(
     out: Path = typer.Option(Path("losca-out/reproduce"), help="Output folder."),
-    horizon_cap: Optional[float] = typer.Option(None, help="Cap both scenarios' horizon [s] (smoke runs).", hidden=True),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    horizon_cap: Optional[float] = typer.Option(None, min=1e-3, max=1e5, help="Cap both scenarios' horizon [s] (smoke runs).", hidden=True),
+    as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
 ) -> None:
     """Reproduce the paper: both scenarios, Figs. 3-10, summary.json and the claims table."""
+    from .extras import require
+    from .report.reproduce import CASES
     from .report.reproduce import reproduce as run_all
 
-    if horizon_cap is not None and not horizon_cap > 0:
-        raise LoscaError(f"--horizon-cap must be > 0 (got {horizon_cap:g})")
+    require("matplotlib", "figures")
+    _output_folder(out, force)
     start = time.perf_counter()
-    result = run_all(out, horizon_cap=horizon_cap)
+    with _progress("reproduce", CASES, as_json) as advance:
+        result = _written(lambda: run_all(out, horizon_cap=horizon_cap, progress=advance), out)
+    if as_json:
+        _print_json(result.summary())
+        return
     table = Table("scenario", "V_o [m/s]", "min d with [m]", "min d without [m]", title="Minimum distances")
     for case in result.summary()["cases"]:
         speed = "attacker" if case["obstacle_speed"] is None else f"{case['obstacle_speed']:g}"
@@ -252,61 +362,55 @@ def reproduce(
 @app.command()
 def campaign(
     spec: str = typer.Argument(..., help="Built-in campaign id or path to a campaign TOML file."),
-    n: int = typer.Option(10_000, "--n", help="Paired encounters (each flown with and without avoidance)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the campaign's SeedSequence."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Threads (local) or Dask worker processes (--dask local)."),
-    dask: Optional[str] = typer.Option(None, "--dask", help="'local' for a Dask LocalCluster, or a scheduler address."),
+    n: int = typer.Option(10_000, "--n", min=1, max=10**9, help="Paired encounters (each flown with and without avoidance)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the campaign's SeedSequence."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, max=1024, help="Threads (local) or Dask worker processes (--dask local)."),
+    dask: Optional[str] = typer.Option(None, "--dask", help="'local' for a Dask LocalCluster, or a scheduler address (tcp://host:8786)."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/campaign-<id>-<seed>)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out, keeping its valid shards."),
+    force: bool = typer.Option(False, "--force", help="Start afresh in an --out that holds a campaign or other files."),
+    max_risk_ratio: Optional[float] = typer.Option(None, "--max-risk-ratio", min=0.0, help="Risk ratio that --fail-on-violation tests."),
+    fail_on_violation: bool = typer.Option(False, "--fail-on-violation", help="Exit 1 when the risk ratio exceeds --max-risk-ratio."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
 ) -> None:
-    """Risk ratio of the LOS-only law over many paired encounters, in resumable Parquet shards."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
+    """Risk ratio of a law over many paired encounters, in resumable Parquet shards."""
     from .evaluation.campaign import plan_campaign, report_markdown, run_campaign
     from .evaluation.encounters import load_campaign_spec
-    from .report.campaign_report import write_report
+    from .extras import require
 
+    if fail_on_violation and max_risk_ratio is None:
+        raise LoscaError("--fail-on-violation needs --max-risk-ratio (the risk ratio a campaign may not exceed)")
     plan = plan_campaign(load_campaign_spec(spec), n, seed)
+    require("matplotlib", "campaign figures")
     folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
     start = time.perf_counter()
-    progress_bar = None
-    if console.is_terminal and not as_json:
-        progress_bar = Progress(
-            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("{task.fields[rate]:.0f} enc/s"), TimeRemainingColumn(), console=console,
-        )  # fmt: skip
-        task = progress_bar.add_task(plan.spec.id, total=plan.n, rate=0.0)
-        progress_bar.start()
+    with _progress(plan.spec.id, plan.n, as_json) as advance:
+        result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, force=force, progress=lambda done, total: advance(done))
+    from .report.campaign_report import write_report
 
-    def report(done: int, total: int) -> None:
-        if progress_bar is not None:
-            elapsed = max(time.perf_counter() - start, 1e-9)
-            progress_bar.update(task, completed=done, rate=done / elapsed)
-
-    try:
-        result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, progress=report)
-    finally:
-        if progress_bar is not None:
-            progress_bar.stop()
-    files = write_report(result)
+    files = _written(lambda: write_report(result), folder)
     wall = time.perf_counter() - start
     if as_json:
         _print_json(result.summary)
-        return
-    typer.echo(report_markdown(result.summary))
-    console.print(
-        f"{result.computed_shards} shards computed, {result.reused_shards} reused, {result.recomputed_shards} recomputed"
-        f" (invalid); {wall:.1f} s. Wrote {', '.join(str(f) for f in files)}"
-    )
+    else:
+        typer.echo(report_markdown(result.summary))
+        console.print(
+            f"{result.computed_shards} shards computed, {result.reused_shards} reused, {result.recomputed_shards} recomputed"
+            f" (invalid); {wall:.1f} s. Wrote {', '.join(str(f) for f in files)}"
+        )
+    risk = result.summary["risk_ratio"]
+    if fail_on_violation and (risk is None or risk > max_risk_ratio):
+        raise typer.Exit(1)
 
 
 @app.command()
 def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON object.")) -> None:
-    """Engine throughput on straight-line-v1: batch (1 core, all cores), single run, solve_ivp; peak memory."""
+    """Engine throughput on straight-line-v1: batch (1 core, all cores), a user law, single run, solve_ivp, a campaign."""
     from .bench import run_bench
 
-    figures = run_bench()
+    with _progress("bench", 1, as_json) as advance:
+        figures = run_bench()
+        advance(1)
     if as_json:
         _print_json(figures)
         return
@@ -315,42 +419,42 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
 
 @app.command()
 def envelope(
-    eta0: float = typer.Option(D.ETA0, "--eta0", help="eta(t0) [rad] used by the certificates' condition (8)."),
-    headings: int = typer.Option(72, "--headings", help="Relative headings per (R, V_o) cell in the simulation."),
-    radius: float = typer.Option(D.DETECTION_RADIUS, "--radius", help="Detection radius for the speed-limit summary [m]."),
+    eta0: float = typer.Option(D.ETA0, "--eta0", min=-3.1416, max=3.1416, help="eta(t0) [rad] used by the certificates' condition (8)."),
+    headings: int = typer.Option(72, "--headings", min=4, max=3600, help="Relative headings per (R, V_o) cell in the simulation."),
+    radius: float = typer.Option(D.DETECTION_RADIUS, "--radius", min=1.0, max=1e5, help="Detection radius for the speed-limit summary [m]."),
     law: Optional[str] = typer.Option(None, "--law", help="Law of the empirical region (default: paper): name or name:key=value:..."),
-    sensor: Optional[str] = typer.Option(None, "--sensor", help="Sensor of the empirical region (default: ideal)."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Sensor of the empirical region (default: ideal)."),
     out: Path = typer.Option(Path("losca-out/envelope"), help="Output folder."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
     as_json: bool = typer.Option(False, "--json", help="Print the envelope as JSON."),
 ) -> None:
     """Safety envelope over detection radius x obstacle speed: paper, strict, numerical, empirical."""
-    from .flight.laws import parse_law
-    from .flight.sensors import sensor_profile
+    from .extras import require
     from .jsonio import write_json
-    from .report.plots import envelope_figure
     from .theory.certificate import MODES, CertificateInputs, certify
     from .theory.envelope import REGIONS, compute_envelope, empirical_speed_limit
     from .theory.falsify import falsify
 
-    if headings < 4:
-        raise LoscaError(f"--headings must be >= 4 (got {headings})")
-    chosen = parse_law(law) if law is not None else None
-    sensor_spec = sensor_profile(sensor) if sensor is not None else None
-    env = compute_envelope(eta0=eta0, headings=headings, law=chosen, sensor=sensor_spec)
-    at_radius = CertificateInputs(eta0=eta0, detection_radius=radius)
-    limits = {}
-    for m in MODES:
-        cert = certify(at_radius, m)
-        applies = all(c.holds for n, c in cert.conditions.items() if n != "(11)")
-        limits[m] = cert.obstacle_speed_max if applies else None
-    falsified = falsify(at_radius, "strict")
-    limits["numerical"] = falsified.numerical_obstacle_speed_max if limits["strict"] is not None else None
-    limits["numerical_nominal_vr"] = falsified.numerical_obstacle_speed_max_nominal_vr
-    limits["empirical"] = empirical_speed_limit(radius, headings=headings, law=chosen, sensor=sensor_spec)
-    data = {**env.to_dict(), "radius": radius, "obstacle_speed_limit_at_radius": limits}
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "envelope.json", data)
-    figure = envelope_figure(env, out / "envelope.png")
+    require("matplotlib", "the envelope figure")
+    chosen, sensor_spec = _law_and_sensor(law, sensor)
+    _output_folder(out, force)
+    with _progress("envelope", 100, as_json) as advance:
+        env = compute_envelope(eta0=eta0, headings=headings, law=chosen, sensor=sensor_spec, progress=lambda f: advance(int(80 * f)))
+        at_radius = CertificateInputs(eta0=eta0, detection_radius=radius)
+        limits = {}
+        for m in MODES:
+            cert = certify(at_radius, m)
+            applies = all(c.holds for name, c in cert.conditions.items() if name != "(11)")
+            limits[m] = cert.obstacle_speed_max if applies else None
+        falsified = falsify(at_radius, "strict")
+        limits["numerical"] = falsified.numerical_obstacle_speed_max if limits["strict"] is not None else None
+        limits["numerical_nominal_vr"] = falsified.numerical_obstacle_speed_max_nominal_vr
+        limits["empirical"] = empirical_speed_limit(radius, headings=headings, law=chosen, sensor=sensor_spec)
+        advance(100)
+    data = {**env.to_dict(), "radius": radius, "law": chosen.label if chosen else "paper", "obstacle_speed_limit_at_radius": limits}
+    from .report.plots import envelope_figure
+
+    figure = _written(lambda: (out.mkdir(parents=True, exist_ok=True), write_json(out / "envelope.json", data), envelope_figure(env, out / "envelope.png"))[2], out)
     if as_json:
         _print_json(data)
         return
@@ -384,33 +488,39 @@ def laws(as_json: bool = typer.Option(False, "--json", help="Print the registry 
 def compare(
     spec: str = typer.Argument(..., help="Built-in campaign id or path to a campaign TOML file."),
     laws_text: str = typer.Option("paper,biased", "--laws", help="Comma-separated laws (name or name:key=value:...), or 'all'."),
-    sensor: Optional[str] = typer.Option(None, "--sensor", help="Sensor profile: ideal, camera-good, camera-poor (default: the spec's)."),
-    n: int = typer.Option(10_000, "--n", help="Paired encounters."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the draws (same as losca campaign)."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Sensor profile (default: the spec's)."),
+    n: int = typer.Option(10_000, "--n", min=1, max=10**8, help="Paired encounters."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign)."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/compare-<id>-<sensor>)."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
     as_json: bool = typer.Option(False, "--json", help="Print law -> summary as JSON."),
 ) -> None:
     """Fly every law on the same draws: risk ratio with CI, induced NMACs, time in avoidance, deviation."""
     from .evaluation.compare import compare_laws, compare_markdown
     from .evaluation.encounters import load_campaign_spec
+    from .extras import require
     from .flight.laws import parse_laws
     from .flight.sensors import sensor_profile
     from .jsonio import write_json
-    from .report.plots import compare_pareto
 
-    if n < 1:
-        raise LoscaError(f"--n must be an integer >= 1 (got {n})")
+    require("matplotlib", "the Pareto figure")
     campaign_spec = load_campaign_spec(spec)
     chosen = parse_laws(laws_text)
-    sensor_spec = sensor_profile(sensor) if sensor is not None else campaign_spec.avoidance.sensor_spec
-    results = compare_laws(campaign_spec, chosen, sensor_spec, n, seed)
-    folder = out or Path("losca-out") / f"compare-{campaign_spec.id}-{sensor_spec.name}"
-    folder.mkdir(parents=True, exist_ok=True)
+    sensor_spec = sensor_profile(sensor.value) if sensor is not None else campaign_spec.avoidance.sensor_spec
+    folder = _output_folder(out or Path("losca-out") / f"compare-{campaign_spec.id}-{sensor_spec.name}", force)
+    with _progress(f"compare {campaign_spec.id}", n * len(chosen), as_json) as advance:
+        results = compare_laws(campaign_spec, chosen, sensor_spec, n, seed, progress=advance)
     data = {r.law: r.summary for r in results}
-    write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "laws": data})
     text = compare_markdown(campaign_spec, sensor_spec.name, n, seed, results)
-    (folder / "compare.md").write_text(text + "\n", encoding="utf-8")
-    compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", folder / "pareto.png")
+    from .report.plots import compare_pareto
+
+    def write():
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})
+        (folder / "compare.md").write_text(text + "\n", encoding="utf-8")
+        compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", folder / "pareto.png")
+
+    _written(write, folder)
     if as_json:
         _print_json(data)
         return
@@ -421,32 +531,35 @@ def compare(
 @app.command()
 def sixdof(
     scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
-    aircraft: str = typer.Option("J3Cub", "--aircraft", help="JSBSim aircraft shipped in the wheel: J3Cub, c172p, c172x."),
-    obstacle_speed: Optional[float] = typer.Option(None, help="Override the obstacle speed [m/s]."),
+    aircraft: Aircraft = typer.Option(Aircraft.J3Cub, "--aircraft", help="JSBSim aircraft shipped in the wheel."),
+    obstacle_speed: Optional[float] = typer.Option(None, min=0.0, max=1000.0, help="Override the obstacle speed [m/s]."),
     law: Optional[str] = typer.Option(None, "--law", help="Override the scenario's law (LOS-only laws): name or name:key=value:..."),
-    sensor: Optional[str] = typer.Option(None, "--sensor", help="Override the scenario's sensor: ideal, camera-good, camera-poor."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Override the scenario's sensor."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/sixdof-<id>)."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ) -> None:
     """Fly a scenario in 6-DOF (JSBSim, inner-loop autopilot) and kinematically, side by side."""
-    from .flight.laws import parse_law
+    from .extras import require
     from .flight.lowering import lower_scenario
-    from .flight.sensors import sensor_profile
     from .flight.sim import simulate
     from .jsonio import write_json
-    from .report.plots import sixdof_overlay
     from .scenarios import load_scenario
     from .sixdof import fly_sixdof, steady_turn_error
 
+    require("jsbsim", "6-DOF runs")
+    require("matplotlib", "the 6-DOF figure")
     spec = load_scenario(scenario)
-    chosen = parse_law(law) if law is not None else None
-    sensor_spec = sensor_profile(sensor) if sensor is not None else None
-    six = fly_sixdof(lower_scenario(spec, obstacle_speed=obstacle_speed, law=chosen, sensor=sensor_spec), aircraft)
+    chosen, sensor_spec = _law_and_sensor(law, sensor)
+    folder = _output_folder(out or Path("losca-out") / f"sixdof-{spec.id}", force)
+    with _progress("sixdof", 1, as_json) as advance:
+        six = fly_sixdof(lower_scenario(spec, obstacle_speed=obstacle_speed, law=chosen, sensor=sensor_spec), aircraft.value)
+        advance(1)
     kin = simulate(spec, obstacle_speed=obstacle_speed, law=chosen, sensor=sensor_spec)
     speed = spec.uav.speed if spec.uav.task.kind == "straight" else spec.uav.task.speed
     summary = {
         "scenario": spec.id,
-        "aircraft": aircraft,
+        "aircraft": aircraft.value,
         "law": kin.law,
         "sensor": kin.sensor,
         "obstacle_speed": kin.obstacle_speed,
@@ -454,46 +567,120 @@ def sixdof(
         "time_of_min_distance_sixdof": six.time_of_min_distance,
         "min_distance_kinematic": kin.min_distance,
         "time_of_min_distance_kinematic": kin.time_of_min_distance,
-        "turn_rate_tracking_error": steady_turn_error(aircraft, speed, 0.1),
+        "turn_rate_tracking_error": steady_turn_error(aircraft.value, speed, 0.1),
         "max_bank_deg": float(abs(six.data["bank"]).max() * 57.29577951308232),
     }
-    folder = out or Path("losca-out") / f"sixdof-{spec.id}"
-    folder.mkdir(parents=True, exist_ok=True)
-    write_json(folder / "summary.json", summary)
-    figure = sixdof_overlay(kin, six, spec.safety_distance, folder / "sixdof.png")
+    from .report.plots import sixdof_overlay
+
+    def write():
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / "summary.json", summary)
+        return sixdof_overlay(kin, six, spec.safety_distance, folder / "sixdof.png")
+
+    figure = _written(write, folder)
     if as_json:
         _print_json(summary)
         return
-    _print_mapping(f"{spec.id}: 6-DOF ({aircraft}) against kinematic", summary)
+    _print_mapping(f"{spec.id}: 6-DOF ({aircraft.value}) against kinematic", summary)
     console.print(f"wrote {folder / 'summary.json'}, {figure}")
 
 
 @app.command("sixdof-campaign")
 def sixdof_campaign_command(
     spec: str = typer.Argument("straight-line-v1", help="Built-in campaign id or path to a campaign TOML file."),
-    n: int = typer.Option(100, "--n", help="Encounters (the first N of the campaign's first shard)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the draws (same as losca campaign)."),
-    workers: int = typer.Option(2, "--workers", help="Worker processes (each builds its own JSBSim)."),
-    aircraft: str = typer.Option("J3Cub", "--aircraft", help="JSBSim aircraft."),
+    n: int = typer.Option(100, "--n", min=1, max=100_000, help="Encounters (the first N of the campaign's first shard)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign)."),
+    workers: int = typer.Option(2, "--workers", min=1, max=64, help="Worker processes (each builds its own JSBSim)."),
+    aircraft: Aircraft = typer.Option(Aircraft.J3Cub, "--aircraft", help="JSBSim aircraft."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/sixdof-campaign-<id>-<seed>)."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ) -> None:
     """6-DOF against kinematic on the same campaign draws: NMAC rate and minimum-distance shift."""
     from .evaluation.encounters import load_campaign_spec
+    from .extras import require
+    from .jsonio import write_json
     from .sixdof import sixdof_campaign
 
-    result = sixdof_campaign(load_campaign_spec(spec), n, seed, workers, aircraft)
+    require("jsbsim", "6-DOF runs")
+    campaign_spec = load_campaign_spec(spec)
+    folder = _output_folder(out or Path("losca-out") / f"sixdof-campaign-{campaign_spec.id}-{seed}", force)
+    with _progress("sixdof-campaign", n, as_json) as advance:
+        result = sixdof_campaign(campaign_spec, n, seed, workers, aircraft.value, progress=advance)
+    _written(lambda: (folder.mkdir(parents=True, exist_ok=True), write_json(folder / "summary.json", result)), folder)
     if as_json:
         _print_json(result)
         return
     _print_mapping(
-        f"{result['spec']}: 6-DOF ({aircraft}) against kinematic, {n} encounters", result, ("min_distance_sixdof", "min_distance_kinematic")
+        f"{result['spec']}: 6-DOF ({aircraft.value}) against kinematic, {n} encounters", result, ("min_distance_sixdof", "min_distance_kinematic")
     )
+    console.print(f"wrote {folder / 'summary.json'}")
 
 
-def main() -> None:
-    """Console entry point: run the app, turning losca errors into one line and exit code 2."""
+@app.command()
+def report(
+    folder: Path = typer.Argument(..., help="Output folder of losca reproduce, campaign or compare."),
+    out: Optional[Path] = typer.Option(None, help="HTML file (default FOLDER/report.html)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing HTML file."),
+    as_json: bool = typer.Option(False, "--json", help="Print what was written as JSON."),
+) -> None:
+    """One self-contained HTML page (interactive plots, tables, parameters, versions) that works offline."""
+    from .report.html import write_report
+
+    target = out or folder / "report.html"
+    if target.exists() and not force:
+        raise LoscaError(f"--out {target} exists; pass --force to overwrite it, or choose another --out")
+    _output_folder(target.parent, True)
+    kind = _written(lambda: write_report(folder, target), target.parent)
+    if as_json:
+        _print_json({"report": str(target), "kind": kind})
+        return
+    console.print(f"wrote {target} ({kind} report)")
+
+
+def _usage_message(exc, args: list[str]) -> str:
+    """One line naming the option, the constraint and the value of a rejected command-line argument."""
+    message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+    message = " ".join(message.replace("Value error, ", "").replace("Input should be", "must be").split())
+    param = getattr(exc, "param", None)
+    if param is None or not getattr(param, "opts", None):
+        return message
+    opt = max(param.opts, key=len)
+    constraint = message.split(": ", 1)[1] if message.startswith("Invalid value") and ": " in message else message
+    value = None
+    for i, arg in enumerate(args):
+        if arg in param.opts and i + 1 < len(args):
+            value = args[i + 1]
+        elif arg.startswith(f"{opt}="):
+            value = arg.split("=", 1)[1]
+    return f"{opt} {constraint}" + (f" (got {value!r})" if value is not None else "")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: run the app; a refused input is one line on stderr and exit code 2.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: 0, 1 (``--fail-on-violation``), or 2 (refused input).
+    """
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        app()
+        app(args=args or ["--help"], prog_name="losca", standalone_mode=False)
+    except typer.Exit as exc:
+        return exc.exit_code
+    except typer.Abort:
+        typer.echo("error: interrupted", err=True)
+        return 130
+    except typer.exceptions.TyperException as exc:
+        typer.echo(f"error: {_usage_message(exc, args)}", err=True)
+        return 2
     except LoscaError as exc:
         typer.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+        return 2
+    return 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .core.geometry import (
     avoidance_state_rate,
@@ -62,6 +61,8 @@ def min_miss_heading(bearing: float, rng: float, uav_heading: float, uav_speed: 
     of that course is returned exactly; otherwise the miss distance is minimised numerically.
     A static obstacle (speed 0) gets heading 0.
     """
+    from scipy.optimize import minimize_scalar  # only here: import losca stays light
+
     if speed == 0.0:
         return 0.0
     r = rng * np.array([math.cos(bearing), math.sin(bearing)])

@@ -275,7 +275,7 @@ def _fly_row(args) -> tuple[float, float]:
     return result.min_distance, result.time_of_min_distance
 
 
-def sixdof_campaign(spec, n: int, seed: int = 0, workers: int = 2, aircraft: str = "J3Cub") -> dict:
+def sixdof_campaign(spec, n: int, seed: int = 0, workers: int = 2, aircraft: str = "J3Cub", progress=None) -> dict:
     """The first ``n`` encounters of ``spec`` (same draws as ``losca campaign`` with ``seed``), flown with
     avoidance in 6-DOF and kinematically (full horizon, no early stop, for both)."""
     from concurrent.futures import ProcessPoolExecutor
@@ -296,8 +296,13 @@ def sixdof_campaign(spec, n: int, seed: int = 0, workers: int = 2, aircraft: str
     batch = replace(batch, run=run)
     kinematic = run_batch(batch).min_distance
     jobs = [(batch.rows(slice(j, j + 1)), aircraft) for j in range(n)]
+    flown = []
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        sixdof = np.array([m for m, _ in pool.map(_fly_row, jobs)])
+        for minimum, _ in pool.map(_fly_row, jobs):
+            flown.append(minimum)
+            if progress:
+                progress(len(flown))
+    sixdof = np.array(flown)
     nmac = spec.nmac_distance
     shift = sixdof - kinematic
     return {

@@ -11,8 +11,8 @@ HALF_PI = 0.5 * math.pi
 
 @njit(cache=True)
 def wrap_angle(a):
-    """Wrap an angle to (-pi, pi] [rad]."""
-    if -math.pi < a <= math.pi:
+    """Wrap an angle to (-pi, pi] [rad]; NaN stays NaN."""
+    if -math.pi < a <= math.pi or a != a:
         return a
     w = np.fmod(a + math.pi, TWO_PI)  # exact for any finite a
     if w <= 0.0:

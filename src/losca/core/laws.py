@@ -66,7 +66,8 @@ def filter_bearing(bearing, stamp, last_stamp, last_bearing, rate, count, tau):
     if count > 0.0:
         gap = stamp - last_stamp
         raw = wrap_angle(bearing - last_bearing) / gap
-        rate = raw if count == 1.0 else rate + gap / (tau + gap) * (raw - rate)
+        if math.isfinite(raw) and math.isfinite(gap):
+            rate = raw if count == 1.0 else rate + gap / (tau + gap) * (raw - rate)
     return stamp, bearing, rate, count + 1.0
 
 

@@ -10,16 +10,18 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Callable
+import re
+import shutil
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from ..errors import LoscaError, ParameterError
-from ..flight.engine import available_threads, run_batch
+from ..extras import require
+from ..flight.engine import BatchSummary, available_threads, run_batch
 from ..jsonio import write_json
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
@@ -29,6 +31,8 @@ from .metrics import ContributionCounts, risk_estimate
 __all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
 
 SHARD_FORMAT = "losca-shard-2"
+MAX_ENCOUNTERS = 10**9
+"""The largest campaign (paired encounters): about 3 days at today's speed on two cores."""
 ARMS = ("with", "without")
 MIN_DISTANCE_EDGES = np.concatenate([[0.0], np.geomspace(0.01, 1e5, 1401)])
 
@@ -56,10 +60,10 @@ class CampaignPlan:
         return self.spec.shard_size
 
     @property
-    def shards(self) -> list[tuple[int, int, int]]:
-        """(index, first encounter, count) of every shard."""
+    def shards(self) -> Iterator[tuple[int, int, int]]:
+        """(index, first encounter, count) of every shard, generated as needed."""
         size = self.shard_size
-        return [(j, j * size, min(size, self.n - j * size)) for j in range((self.n + size - 1) // size)]
+        return ((j, j * size, min(size, self.n - j * size)) for j in range((self.n + size - 1) // size))
 
     def manifest(self) -> dict:
         return {
@@ -92,14 +96,16 @@ def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
     -------
     CampaignPlan
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ParameterError(f"n must be an integer >= 1 (got {n!r})")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ENCOUNTERS:
+        raise ParameterError(f"n must be an integer in [1, {MAX_ENCOUNTERS}] (got {n!r})")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError(f"seed must be an integer >= 0 (got {seed!r})")
     return CampaignPlan(spec, n, seed)
 
 
-def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int, threads: int | None = None) -> dict:
+def compute_shard(
+    spec_json: str, seed: int, index: int, start: int, count: int, threads: int | None = None, progress: Callable[[int], None] | None = None
+) -> dict:
     """Draw and fly one shard, both arms on the same draws.
 
     Parameters
@@ -114,6 +120,9 @@ def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int,
         Global number of the shard's first encounter, and its encounters.
     threads : int, optional
         Numba threads.
+    progress : callable, optional
+        Called with the number of encounters (both arms) finished, after every chunk of
+        :data:`PROGRESS_CHUNK`.
 
     Returns
     -------
@@ -124,8 +133,16 @@ def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int,
     rng = generator(seed, index)
     draws = draw_encounters(spec, rng, start, count)
     columns = draws.columns()
+    arms = {arm: lower(spec, draws, avoidance) for arm, avoidance in zip(ARMS, (True, False))}
+    flown = {arm: [] for arm in ARMS}
+    for first in range(0, count, PROGRESS_CHUNK):
+        chunk = slice(first, min(first + PROGRESS_CHUNK, count))
+        for arm in ARMS:
+            flown[arm].append(run_batch(arms[arm].rows(chunk), threads))
+        if progress:
+            progress(chunk.stop - chunk.start)
     for arm, avoidance in zip(ARMS, (True, False)):
-        result = run_batch(lower(spec, draws, avoidance), threads)
+        result = _joined(flown[arm])
         columns[f"min_distance_{arm}"] = result.min_distance
         columns[f"time_of_min_distance_{arm}"] = result.time_of_min_distance
         columns[f"max_deviation_{arm}"] = result.max_deviation
@@ -136,6 +153,14 @@ def compute_shard(spec_json: str, seed: int, index: int, start: int, count: int,
             columns["first_detection"] = result.first_detection
             columns["extra_path_length"] = result.extra_path_length
     return columns
+
+
+PROGRESS_CHUNK = 2_000
+"""Encounters flown between two progress reports within a shard."""
+
+
+def _joined(parts: list[BatchSummary]) -> BatchSummary:
+    return BatchSummary(**{name: np.concatenate([getattr(p, name) for p in parts]) for name in BatchSummary.__dataclass_fields__})
 
 
 def _checksum(columns: dict) -> str:
@@ -159,6 +184,8 @@ def write_shard(path: Path, columns: dict, fingerprint: str, index: int) -> None
         "losca.rows": str(len(columns["index"])),
         "losca.checksum": _checksum(columns),
     }
+    pa = require("pyarrow", "campaign shards")
+    pq = require("pyarrow.parquet", "campaign shards")
     table = pa.table(columns).replace_schema_metadata(metadata)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
@@ -172,9 +199,10 @@ def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | N
     """The shard's columns, or None if it is missing, truncated, corrupted or from another campaign."""
     if not path.is_file():
         return None
+    pq = require("pyarrow.parquet", "campaign shards")
     try:
         table = pq.read_table(path)
-    except (OSError, pa.ArrowException):
+    except Exception:  # a damaged shard is recomputed, whatever the decoder raises
         return None
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
     columns = {name: table.column(name).to_numpy() for name in table.column_names}
@@ -321,49 +349,120 @@ class CampaignResult:
     recomputed_shards: int
 
 
-def _prepare_folder(plan: CampaignPlan, out: Path, resume: bool) -> None:
+def _read_manifest(manifest_path: Path) -> dict:
+    try:
+        found = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise LoscaError(f"{manifest_path} is unreadable ({type(exc).__name__}); remove the folder, pass --force, or choose another --out") from None
+    if not isinstance(found, dict) or not isinstance(found.get("manifest"), dict):
+        raise LoscaError(f"{manifest_path} does not hold a campaign manifest; remove the folder, pass --force, or choose another --out")
+    return found
+
+
+def _check_folder(plan: CampaignPlan, out: Path, resume: bool, force: bool) -> None:
+    """Refuse an unusable ``out`` before anything is written (a resume must match, a new campaign needs an
+    empty or new folder)."""
+    for parent in (out, *out.parents):
+        if parent.exists() and not parent.is_dir():
+            raise LoscaError(f"--out {out}: {parent} is a file, not a folder; choose another --out")
     manifest_path = out / "campaign.json"
-    if manifest_path.exists():
-        try:
-            found = json.loads(manifest_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise LoscaError(f"{manifest_path} is unreadable ({exc}); remove the folder or choose another --out") from None
-        if not resume:
-            raise LoscaError(f"{out} already holds a campaign; pass --resume to continue it, or choose another --out")
-        if not isinstance(found, dict):
-            raise LoscaError(f"{manifest_path} does not hold a campaign manifest; remove the folder or choose another --out")
-        if found.get("losca") != __version__ or found.get("manifest", {}).get("format") != SHARD_FORMAT:
+    if resume:
+        if not manifest_path.exists():
+            raise LoscaError(f"nothing to resume in {out}: no campaign.json there; drop --resume to start a campaign")
+        found = _read_manifest(manifest_path)
+        manifest = found["manifest"]
+        if found.get("losca") != __version__ or manifest.get("format") != SHARD_FORMAT:
             raise LoscaError(
                 f"cannot resume in {out}: its shards were made by losca {found.get('losca')!r} "
-                f"(format {found.get('manifest', {}).get('format')!r}), this is losca {__version__} ({SHARD_FORMAT}); "
+                f"(format {manifest.get('format')!r}), this is losca {__version__} ({SHARD_FORMAT}); "
                 "results may differ between versions: choose another --out"
             )
         if found.get("fingerprint") != plan.fingerprint:
-            theirs = f"spec {found.get('manifest', {}).get('spec', {}).get('id')!r}, seed {found.get('manifest', {}).get('seed')}, n {found.get('manifest', {}).get('n')}"
+            spec = manifest.get("spec") if isinstance(manifest.get("spec"), dict) else {}
+            theirs = f"spec {spec.get('id')!r}, seed {manifest.get('seed')}, n {manifest.get('n')}"
             raise LoscaError(
                 f"cannot resume in {out}: it was made by another campaign ({theirs}); "
                 f"this one is spec {plan.spec.id!r}, seed {plan.seed}, n {plan.n}. Use the same spec, --seed and --n, or another --out"
             )
         return
-    if resume:
-        raise LoscaError(f"nothing to resume in {out}: no campaign.json there; drop --resume to start a campaign")
-    if out.exists() and any(out.iterdir()):
-        raise LoscaError(f"{out} is not empty and holds no campaign; choose an empty or new --out")
-    out.mkdir(parents=True, exist_ok=True)
+    if force or not out.exists():
+        return
+    if manifest_path.exists():
+        raise LoscaError(f"{out} already holds a campaign; pass --resume to continue it, --force to start it afresh, or choose another --out")
+    if any(out.iterdir()):
+        raise LoscaError(f"{out} is not empty and holds no campaign; choose an empty or new --out, or pass --force")
+
+
+CAMPAIGN_FILES = ("campaign.json", "summary.json", "tables.md", "risk_ratio_by_speed.png", "min_distance_cdf.png", "report.html")
+
+
+def _start_folder(plan: CampaignPlan, out: Path, force: bool) -> None:
+    if force:
+        for name in CAMPAIGN_FILES:
+            (out / name).unlink(missing_ok=True)
+        shutil.rmtree(out / "shards", ignore_errors=True)
+    manifest_path = out / "campaign.json"
     tmp = manifest_path.with_suffix(".json.tmp")
     write_json(tmp, {"fingerprint": plan.fingerprint, "losca": __version__, "manifest": plan.manifest()})
     os.replace(tmp, manifest_path)
 
 
-def _dask_client(address: str, workers: int):
+@contextmanager
+def folder_lock(out: Path):
+    """Keep a second writer out of ``out`` while a campaign runs there: ``out/.lock`` holds the writer's pid
+    (a lock whose process is gone is taken over)."""
+    lock = out / ".lock"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or "0")
+            except (OSError, ValueError):
+                pid = 0
+            if pid > 0 and _alive(pid):
+                raise LoscaError(f"another losca process (pid {pid}) is writing to {out}; wait for it to finish or choose another --out") from None
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+        break
     try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise LoscaError("the Dask backend needs the 'distributed' extra: pip install 'losca[distributed]'") from None
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+_DASK_ADDRESS = re.compile(r"^(local|((tcp|tls|ucx|inproc)://)?[A-Za-z0-9.\-\[\]:]+:[0-9]{1,5})$")
+
+
+def _dask_client(address: str, workers: int):
+    if not _DASK_ADDRESS.match(address):
+        raise ParameterError(f"--dask must be 'local' or a scheduler address like tcp://host:8786 (got {address!r})")
+    distributed = require("dask.distributed", "Dask campaigns")
     if address == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        return Client(cluster), cluster
-    return Client(address), None
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        return distributed.Client(cluster), cluster
+    try:
+        return distributed.Client(address, timeout=DASK_TIMEOUT_S), None
+    except (OSError, ValueError) as exc:
+        raise LoscaError(
+            f"cannot reach the Dask scheduler at {address} within {DASK_TIMEOUT_S:g} s ({type(exc).__name__}); "
+            "start one (dask scheduler) or use --dask local"
+        ) from None
+
+
+DASK_TIMEOUT_S = 10.0
 
 
 def run_campaign(
@@ -373,9 +472,13 @@ def run_campaign(
     workers: int | None = None,
     dask: str | None = None,
     resume: bool = False,
+    force: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> CampaignResult:
     """Run (or resume) ``plan`` into ``out`` and write ``summary.json``.
+
+    Nothing is written before every input is checked (the folder, the backend, the extras); while it
+    runs, a lock file keeps a second writer out of ``out``.
 
     Parameters
     ----------
@@ -385,12 +488,14 @@ def run_campaign(
         Its folder: ``campaign.json``, ``shards/``, ``summary.json``.
     resume : bool
         Continue the campaign in ``out``, keeping its valid shards (refused across losca versions).
+    force : bool
+        Start afresh in a folder that holds a campaign or other files (losca's own files are replaced).
     workers : int, optional
         Local backend: numba threads (default all cores). Dask ``local``: worker processes.
     dask : str, optional
         ``"local"`` for a :class:`dask.distributed.LocalCluster`, or a scheduler address.
     progress : callable, optional
-        Called as ``progress(encounters_done, encounters_total)``.
+        Called as ``progress(encounters_done, encounters_total)`` after every chunk of encounters.
 
     Returns
     -------
@@ -400,7 +505,30 @@ def run_campaign(
     workers = (available_threads() if dask is None else 2) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= limit:
         raise ParameterError(f"workers must be an integer between 1 and {limit} (got {workers!r})")
-    _prepare_folder(plan, out, resume)
+    if resume and force:
+        raise ParameterError("--resume and --force exclude each other: --resume keeps the shards, --force discards them")
+    require("pyarrow", "campaign shards")
+    _check_folder(plan, out, resume, force)
+    client, cluster = _dask_client(dask, workers) if dask is not None else (None, None)
+    try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise LoscaError(f"--out {out}: cannot create the folder ({exc.strerror or type(exc).__name__})") from None
+        if not os.access(out, os.W_OK):
+            raise LoscaError(f"--out {out}: the folder is not writable")
+        with folder_lock(out):
+            if not resume:
+                _start_folder(plan, out, force)
+            return _run(plan, out, workers, client, progress)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> CampaignResult:
     fingerprint = plan.fingerprint
     todo, reused, recomputed = [], 0, 0
     for index, start, count in plan.shards:
@@ -417,30 +545,33 @@ def run_campaign(
     spec_json = plan.spec.model_dump_json()
 
     def finished(index: int, columns: dict) -> None:
-        nonlocal done
+        nonlocal done, within
         write_shard(shard_path(out, index), columns, fingerprint, index)
         done += len(columns["index"])
+        within = 0
         if progress:
             progress(done, plan.n)
 
-    if dask is None:
+    within = 0
+
+    def chunk_done(count: int) -> None:
+        nonlocal within
+        within += count
+        if progress:
+            progress(done + within, plan.n)
+
+    if client is None:
         for index, start, count in todo:
-            finished(index, compute_shard(spec_json, plan.seed, index, start, count, workers))
+            finished(index, compute_shard(spec_json, plan.seed, index, start, count, workers, chunk_done))
     else:
         from dask.distributed import as_completed
 
-        client, cluster = _dask_client(dask, workers)
-        try:
-            futures = {
-                client.submit(compute_shard, spec_json, plan.seed, i, s, c, 1, key=f"losca-{fingerprint[:12]}-{i}"): i
-                for i, s, c in todo
-            }
-            for future in as_completed(futures):
-                finished(futures[future], future.result())
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        futures = {
+            client.submit(compute_shard, spec_json, plan.seed, i, s, c, 1, key=f"losca-{fingerprint[:12]}-{i}"): i
+            for i, s, c in todo
+        }
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
 
     def in_order():
         for index, _, count in plan.shards:

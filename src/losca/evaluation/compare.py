@@ -50,7 +50,7 @@ class LawResult:
 
 
 def compare_laws(
-    spec: CampaignSpec, laws: list[LawChoice], sensor: SensorSpec | None, n: int, seed: int, threads: int | None = None
+    spec: CampaignSpec, laws: list[LawChoice], sensor: SensorSpec | None, n: int, seed: int, threads: int | None = None, progress=None
 ) -> list[LawResult]:
     """Fly every law on the same ``n`` paired encounters of ``spec``, against the same unavoided arm.
 
@@ -68,6 +68,8 @@ def compare_laws(
         Seed of the draws.
     threads : int, optional
         Numba threads.
+    progress : callable, optional
+        Called with the encounter-law pairs flown so far (of ``n * len(laws)``).
 
     Returns
     -------
@@ -80,6 +82,7 @@ def compare_laws(
     if len(sums) != len(laws):
         raise ParameterError("laws names the same law twice (with the same parameters)")
     size = spec.shard_size
+    flown = 0
     for j in range((n + size - 1) // size):
         count = min(size, n - j * size)
         rng = generator(seed, j)
@@ -94,6 +97,9 @@ def compare_laws(
             s.max_deviation += float(w @ result.max_deviation)
             s.extra_path += float(w @ result.extra_path_length)
             s.weight += float(w.sum())
+            flown += count
+            if progress:
+                progress(flown)
     out = []
     for k, law in enumerate(laws):
         s = sums[law.label]

@@ -30,7 +30,7 @@ from ..flight.lowering import guidance_rows, initial_states, obstacle_rows, run_
 from ..flight.sensors import SensorSpec
 from ..scenarios import load_document
 from ..scenarios.schema import AvoidanceSpec, SimulationSpec, UavSpec
-from ..spec import NonNegative, Positive, Spec, validate
+from ..spec import MAX_ANGLE, MAX_DURATION, MAX_RANGE, MAX_SPEED, MAX_STEPS, Distance, Gain, Positive, Spec, Speed, TurnRateBound, validate
 
 __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
 
@@ -104,10 +104,16 @@ class EncounterSpec(Spec):
 
     @model_validator(mode="after")
     def _domains(self) -> EncounterSpec:
-        for name, lowest in (("time_to_cpa", 0.0), ("obstacle_speed", 0.0), ("detection_range", 1e-9)):
-            low = getattr(self, name).bounds()[0]
+        domains = (
+            ("time_to_cpa", 0.0, MAX_DURATION), ("obstacle_speed", 0.0, MAX_SPEED), ("detection_range", 1e-9, MAX_RANGE),
+            ("miss_distance", -MAX_RANGE, MAX_RANGE), ("relative_heading", -MAX_ANGLE, MAX_ANGLE),
+        )  # fmt: skip
+        for name, lowest, highest in domains:
+            low, high = getattr(self, name).bounds()
             if low < lowest:
                 raise ValueError(f"encounter.{name} must be drawn from values >= {lowest:g} (lower bound {low:g})")
+            if high > highest:
+                raise ValueError(f"encounter.{name} must be drawn from values <= {highest:g} (upper bound {high:g})")
         return self
 
 
@@ -122,7 +128,7 @@ class RandomTurnsBehaviour(Spec):
     segments: int = Field(ge=1, le=64)
     start: Distribution
     duration: Distribution
-    turn_rate_max: Positive = D.TURN_RATE_MAX
+    turn_rate_max: TurnRateBound = D.TURN_RATE_MAX
 
     @model_validator(mode="after")
     def _domains(self) -> RandomTurnsBehaviour:
@@ -135,10 +141,10 @@ class PursuerBehaviour(Spec):
     """The attacker laws of Section 4.2; the drawn obstacle speed is its speed ceiling."""
 
     kind: Literal["pursuer"]
-    speed_min: NonNegative = 0.0
-    turn_rate_max: Positive = D.TURN_RATE_MAX
-    eta_v: Positive = 10.0
-    eta_omega: Positive = 10.0
+    speed_min: Speed = 0.0
+    turn_rate_max: TurnRateBound = D.TURN_RATE_MAX
+    eta_v: Gain = 10.0
+    eta_omega: Gain = 10.0
 
 
 Behaviour = Annotated[Union[StraightBehaviour, RandomTurnsBehaviour, PursuerBehaviour], Field(discriminator="kind")]
@@ -146,7 +152,7 @@ Behaviour = Annotated[Union[StraightBehaviour, RandomTurnsBehaviour, PursuerBeha
 
 class CampaignSimulation(SimulationSpec):
     early_stop: bool = True
-    collision_distance: NonNegative = 0.0
+    collision_distance: Distance = 0.0
 
 
 class CampaignAvoidance(AvoidanceSpec):
@@ -156,7 +162,7 @@ class CampaignAvoidance(AvoidanceSpec):
     detection range)."""
 
     latched: bool = True
-    release_factor: float = Field(default=1.0, ge=1.0, allow_inf_nan=False)
+    release_factor: float = Field(default=1.0, ge=1.0, le=100.0, allow_inf_nan=False)
 
 
 class Bins(Spec):
@@ -202,7 +208,7 @@ class CampaignSpec(Spec):
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
     title: str = ""
     description: str = ""
-    nmac_distance: Positive = D.SAFETY_DISTANCE
+    nmac_distance: Annotated[float, Field(gt=0, le=MAX_RANGE)] = D.SAFETY_DISTANCE
     shard_size: int = Field(default=10_000, ge=1, le=1_000_000)
     simulation: CampaignSimulation
     uav: UavSpec
@@ -217,6 +223,12 @@ class CampaignSpec(Spec):
         if high > self.simulation.horizon:
             raise ValueError(
                 f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {self.simulation.horizon:g})"
+            )
+        steps = self.simulation.horizon * self.simulation.control_rate
+        if steps > MAX_STEPS:
+            raise ValueError(
+                f"simulation.horizon x simulation.control_rate must be at most {MAX_STEPS} control periods"
+                f" (got {self.simulation.horizon:g} s x {self.simulation.control_rate:g} Hz = {steps:.3g})"
             )
         return self
 

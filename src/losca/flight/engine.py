@@ -19,6 +19,10 @@ from .laws import LawChoice
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
 
 
+RECORD_MEMORY_LIMIT = 2 * 2**30
+"""The most memory a recorded run's time series may take [bytes]; estimated before allocating."""
+
+
 def available_threads() -> int:
     """Threads numba may use on this machine."""
     return int(numba.config.NUMBA_NUM_THREADS)
@@ -124,6 +128,12 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     if not 1 <= threads <= available_threads():
         raise ParameterError(f"threads must be between 1 and {available_threads()} (got {threads})")
     n = len(batch)
+    if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
+        need = n * (batch.n_steps + 1) * len(RECORD) * 8 / 2**30
+        raise ParameterError(
+            f"recording {n} run(s) of {batch.n_steps} control periods needs {need:.3g} GiB (limit {RECORD_MEMORY_LIMIT / 2**30:g} GiB);"
+            " shorten simulation.horizon or lower simulation.control_rate"
+        )
     summaries = np.empty((n, len(SUMMARY)))
     finals = np.empty((n, len(STATE)))
     records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))

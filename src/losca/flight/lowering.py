@@ -18,6 +18,7 @@ from ..core import switching
 from ..core.layout import pack
 from ..core.sensors import SENSOR
 from ..errors import ScenarioError
+from ..spec import MAX_SPEED
 from .engine import Batch, fly
 from .laws import LawChoice, make_law
 from .sensors import SensorSpec, sensor_profile, sensor_rows
@@ -243,8 +244,8 @@ def lower_scenario(
     """
     obstacle = scenario.obstacle
     if obstacle_speed is not None:
-        if not math.isfinite(obstacle_speed) or obstacle_speed < 0:
-            raise ScenarioError(f"obstacle_speed must be a finite number >= 0 (got {obstacle_speed!r})")
+        if not (isinstance(obstacle_speed, (int, float)) and 0 <= obstacle_speed <= MAX_SPEED):
+            raise ScenarioError(f"obstacle_speed must lie in [0, {MAX_SPEED:g}] m/s (got {obstacle_speed!r})")
         if obstacle.kind not in ("straight", "turn-schedule"):
             raise ScenarioError(f"obstacle_speed applies to 'straight' and 'turn-schedule' obstacles (scenario has {obstacle.kind!r})")
     if isinstance(law, str):

@@ -25,7 +25,7 @@ from pydantic import Field, model_validator
 from ..core.layout import pack
 from ..core.sensors import SENSOR, bearing_from_pixel, pixel_from_azimuth
 from ..errors import ScenarioError
-from ..spec import NonNegative, Positive, Spec
+from ..spec import Spec
 
 __all__ = ["PROFILES", "SensorSpec", "bearing_from_pixel", "pixel_from_azimuth", "sensor_profile", "sensor_rows"]
 
@@ -60,16 +60,16 @@ class SensorSpec(Spec):
     """
 
     name: str = "custom"
-    noise_deg: NonNegative = 0.0
-    bias_deg: float = 0.0
-    image_width_px: int | None = Field(default=None, ge=2)
+    noise_deg: float = Field(default=0.0, ge=0.0, le=180.0)
+    bias_deg: float = Field(default=0.0, ge=-180.0, le=180.0)
+    image_width_px: int | None = Field(default=None, ge=2, le=100_000)
     half_fov_deg: float = Field(default=180.0, gt=0.0, le=180.0)
     pan_limit_deg: float = Field(default=180.0, ge=0.0, le=180.0)
-    slew_rate_deg_s: Positive | None = None
-    frame_rate_hz: Positive | None = None
-    latency_s: NonNegative = 0.0
-    dropout: float = Field(default=0.0, ge=0.0, lt=1.0)
-    burst_length: float = Field(default=1.0, ge=1.0)
+    slew_rate_deg_s: float | None = Field(default=None, gt=0.0, le=1e5)
+    frame_rate_hz: float | None = Field(default=None, gt=0.0, le=1e4)
+    latency_s: float = Field(default=0.0, ge=0.0, le=60.0)
+    dropout: float = Field(default=0.0, ge=0.0, le=0.99)
+    burst_length: float = Field(default=1.0, ge=1.0, le=1e4)
 
     @model_validator(mode="after")
     def _pixels(self) -> SensorSpec:

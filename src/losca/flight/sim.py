@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.engine import OBSTACLE, RECORD_COLUMNS, SUMMARY
+from ..extras import require
 from ..jsonio import write_json
 from .engine import Batch, fly
 from .laws import LawChoice
@@ -94,8 +95,8 @@ class SimulationResult:
         """Write ``timeseries.csv`` (or ``.parquet``) and ``summary.json`` into ``out_dir``."""
         out_dir.mkdir(parents=True, exist_ok=True)
         if fmt == "parquet":
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+            pa = require("pyarrow", "Parquet time series")
+            pq = require("pyarrow.parquet", "Parquet time series")
 
             series = out_dir / "timeseries.parquet"
             pq.write_table(pa.table(self.data), series)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..extras import require
+from ..flight.sim import SimulationResult
 
-from ..flight.sim import SimulationResult  # noqa: E402
+require("matplotlib", "figures").use("Agg")
+plt = require("matplotlib.pyplot", "figures")
 
 UAV_COLOUR, OBSTACLE_COLOUR, TARGET_COLOUR, SWITCH_COLOUR = "tab:blue", "tab:red", "0.35", "tab:green"
 

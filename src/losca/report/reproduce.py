@@ -61,6 +61,19 @@ class Reproduction:
         }
 
 
+def _series(cases) -> dict:
+    """Each case's distance with and without avoidance once a second [s, m], and d_sf."""
+    out = []
+    for with_, without in cases:
+        t = with_.data["t"]
+        step = max(1, int(round(1.0 / (t[1] - t[0])))) if len(t) > 1 else 1
+        out.append({
+            "scenario": with_.scenario_id, "obstacle_speed": with_.obstacle_speed, "safety_distance": with_.safety_distance,
+            "t": t[::step].tolist(), "d": with_.data["d"][::step].tolist(), "d_without": without.data["d"][::step].tolist(),
+        })  # fmt: skip
+    return {"cases": out}
+
+
 def _capped(scenario: Scenario, horizon_cap: float | None) -> Scenario:
     if horizon_cap is None or horizon_cap >= scenario.simulation.horizon:
         return scenario
@@ -211,22 +224,38 @@ def claims_markdown(claims: list[Claim], scenario1: Scenario, scenario2: Scenari
     return "\n".join(lines)
 
 
-def reproduce(out_dir: Path, *, horizon_cap: float | None = None) -> Reproduction:
+CASES = len(PAPER_OBSTACLE_SPEEDS) + 1
+"""Cases flown (each with and without avoidance): scenario 1 at every speed, scenario 2."""
+
+
+def reproduce(out_dir: Path, *, horizon_cap: float | None = None, progress=None) -> Reproduction:
     """Run everything ``losca reproduce`` reports and write it to ``out_dir``.
 
     Parameters
     ----------
+    out_dir : Path
+        Output folder: Figs. 3-10, ``summary.json``, ``claims.md`` and ``series.json`` (every case's
+        distance, with and without avoidance, once a second, for the HTML report).
     horizon_cap : float, optional
         Shorten both scenarios to at most this horizon [s] (smoke tests); the claims then describe the
         shortened runs.
+    progress : callable, optional
+        Called with the number of cases flown so far (of :data:`CASES`).
+
+    Returns
+    -------
+    Reproduction
     """
     scenario1 = _capped(load_scenario(SCENARIO_1), horizon_cap)
     scenario2 = _capped(load_scenario(SCENARIO_2), horizon_cap)
-    s1 = [
-        (simulate(scenario1, obstacle_speed=v), simulate(scenario1, obstacle_speed=v, avoidance=False))
-        for v in PAPER_OBSTACLE_SPEEDS
-    ]
+    s1 = []
+    for k, v in enumerate(PAPER_OBSTACLE_SPEEDS):
+        s1.append((simulate(scenario1, obstacle_speed=v), simulate(scenario1, obstacle_speed=v, avoidance=False)))
+        if progress:
+            progress(k + 1)
     s2 = (simulate(scenario2), simulate(scenario2, avoidance=False))
+    if progress:
+        progress(CASES)
     cert = certify(PAPER_CERTIFICATE)
     claims = _claims(s1, s2, cert, scenario1, scenario2)
 
@@ -244,6 +273,7 @@ def reproduce(out_dir: Path, *, horizon_cap: float | None = None) -> Reproductio
     ]
     result = Reproduction(s1, s2, cert, claims, files)
     summary_path = write_json(out_dir / "summary.json", result.summary())
+    files.append(write_json(out_dir / "series.json", _series([*s1, s2])))
     claims_path = out_dir / "claims.md"
     claims_path.write_text(claims_markdown(claims, scenario1, scenario2) + "\n", encoding="utf-8")
     files += [summary_path, claims_path]

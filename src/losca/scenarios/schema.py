@@ -13,48 +13,63 @@ from .. import defaults as D
 from ..errors import ScenarioError
 from ..flight.laws import LawChoice, make_law
 from ..flight.sensors import SensorSpec, sensor_profile
-from ..spec import NonNegative, Positive, Spec, validate
+from ..spec import (
+    MAX_STEPS,
+    Angle,
+    ControlRate,
+    Coordinate,
+    Duration,
+    Gain,
+    PositiveSpeed,
+    Range,
+    Spec,
+    Speed,
+    Time,
+    TurnRate,
+    TurnRateBound,
+    validate,
+)
 
 
 class SimulationSpec(Spec):
     """Horizon and controller rate."""
 
-    horizon: Positive
-    control_rate: Positive = 100.0
+    horizon: Duration
+    control_rate: ControlRate = 100.0
 
 
 class StraightTask(Spec):
     """Nominal flight at constant speed and constant turn rate (0: straight line)."""
 
     kind: Literal["straight"]
-    turn_rate: float = 0.0
+    turn_rate: TurnRate = 0.0
 
 
 class VirtualTargetTask(Spec):
     """Track a virtual target with the laws (14), (15)."""
 
     kind: Literal["virtual-target"]
-    x: float = 0.0
-    y: float = 0.0
-    heading: float = 0.0
-    speed: Positive = D.UAV_SPEED
-    turn_rate: float = 0.1
-    eta_v: Positive = 10.0
-    eta_omega: Positive = 10.0
-    m: Positive = 7.0
-    turn_rate_max: Positive = D.TURN_RATE_MAX
+    x: Coordinate = 0.0
+    y: Coordinate = 0.0
+    heading: Angle = 0.0
+    speed: PositiveSpeed = D.UAV_SPEED
+    turn_rate: TurnRate = 0.1
+    eta_v: Gain = 10.0
+    eta_omega: Gain = 10.0
+    m: Gain = 7.0
+    turn_rate_max: TurnRateBound = D.TURN_RATE_MAX
 
 
 class UavSpec(Spec):
     """The Dubins UAV, Eq. (1), with the bounds (4) and (13)."""
 
-    x: float = 0.0
-    y: float = 0.0
-    heading: float = 0.0
-    speed: NonNegative = D.UAV_SPEED
-    speed_min: NonNegative = D.UAV_SPEED_MIN
-    speed_max: NonNegative = D.UAV_SPEED_MAX
-    turn_rate_max: Positive = D.TURN_RATE_MAX
+    x: Coordinate = 0.0
+    y: Coordinate = 0.0
+    heading: Angle = 0.0
+    speed: Speed = D.UAV_SPEED
+    speed_min: Speed = D.UAV_SPEED_MIN
+    speed_max: Speed = D.UAV_SPEED_MAX
+    turn_rate_max: TurnRateBound = D.TURN_RATE_MAX
     task: Annotated[Union[StraightTask, VirtualTargetTask], Field(discriminator="kind")]
 
     @model_validator(mode="after")
@@ -81,16 +96,16 @@ class Placement(Spec):
     extrapolation after ``time`` (an exact collision course when the speed allows it).
     """
 
-    time: NonNegative
-    bearing: float
-    range: Positive
-    heading: Union[float, Literal["min-miss"]] = "min-miss"
+    time: Time
+    bearing: Angle
+    range: Range
+    heading: Union[Angle, Literal["min-miss"]] = "min-miss"
 
 
 class _PlacedObstacle(Spec):
-    x: float | None = None
-    y: float | None = None
-    heading: float | None = None
+    x: Coordinate | None = None
+    y: Coordinate | None = None
+    heading: Angle | None = None
     at: Placement | None = None
 
     @model_validator(mode="after")
@@ -113,22 +128,22 @@ class StraightObstacle(_PlacedObstacle):
     """Constant speed and heading, Eq. (2) with psi_o constant."""
 
     kind: Literal["straight"]
-    speed: NonNegative
+    speed: Speed
 
 
 class TurnEntry(Spec):
-    time: NonNegative
-    turn_rate: float
+    time: Time
+    turn_rate: TurnRate
 
 
 class TurnScheduleObstacle(Spec):
     """Constant speed, piecewise-constant turn rate (each entry holds from its ``time`` on)."""
 
     kind: Literal["turn-schedule"]
-    x: float
-    y: float
-    heading: float
-    speed: NonNegative
+    x: Coordinate
+    y: Coordinate
+    heading: Angle
+    speed: Speed
     schedule: list[TurnEntry] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -143,14 +158,14 @@ class AttackerObstacle(Spec):
     """The pursuer of Section 4.2: knows the UAV's position, not its heading."""
 
     kind: Literal["attacker"]
-    x: float
-    y: float
-    heading: float
-    speed_min: NonNegative = D.UAV_SPEED_MIN
-    speed_max: NonNegative = D.UAV_SPEED_MAX
-    turn_rate_max: Positive = D.TURN_RATE_MAX
-    eta_v: Positive = 10.0
-    eta_omega: Positive = 10.0
+    x: Coordinate
+    y: Coordinate
+    heading: Angle
+    speed_min: Speed = D.UAV_SPEED_MIN
+    speed_max: Speed = D.UAV_SPEED_MAX
+    turn_rate_max: TurnRateBound = D.TURN_RATE_MAX
+    eta_v: Gain = 10.0
+    eta_omega: Gain = 10.0
 
     @model_validator(mode="after")
     def _bounds(self) -> AttackerObstacle:
@@ -170,8 +185,8 @@ class TimeSwitch(Spec):
     """Avoidance on for t_on <= t < t_off; no t_off: latched."""
 
     kind: Literal["time"]
-    t_on: NonNegative
-    t_off: Positive | None = None
+    t_on: Time
+    t_off: Duration | None = None
 
     @model_validator(mode="after")
     def _order(self) -> TimeSwitch:
@@ -186,8 +201,8 @@ class DetectionSwitch(Spec):
     """Binary detection: acquire at d <= acquire_range, release at d > release_range (unless latched)."""
 
     kind: Literal["detection"]
-    acquire_range: Positive
-    release_range: Positive | None = None
+    acquire_range: Range
+    release_range: Range | None = None
     latched: bool = True
 
     @model_validator(mode="after")
@@ -210,8 +225,8 @@ class AvoidanceSpec(Spec):
     law: str = "paper"
     params: dict[str, Union[float, str]] = {}
     sensor: Union[str, SensorSpec] = "ideal"
-    coast_time: NonNegative = 1.0
-    threat_rate: NonNegative = 0.0
+    coast_time: Time = 1.0
+    threat_rate: Annotated[float, Field(ge=0, le=10.0)] = 0.0
 
     @model_validator(mode="before")
     @classmethod
@@ -254,7 +269,7 @@ class Scenario(Spec):
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
     title: str = ""
     reconstruction: str = ""
-    safety_distance: Positive = D.SAFETY_DISTANCE
+    safety_distance: Range = D.SAFETY_DISTANCE
     simulation: SimulationSpec
     uav: UavSpec
     obstacle: ObstacleSpec
@@ -264,6 +279,11 @@ class Scenario(Spec):
     def _grid(self) -> Scenario:
         dt = 1.0 / self.simulation.control_rate
         steps = self.simulation.horizon / dt
+        if steps > MAX_STEPS:
+            raise ValueError(
+                f"simulation.horizon x simulation.control_rate must be at most {MAX_STEPS} control periods"
+                f" (got {self.simulation.horizon:g} s x {self.simulation.control_rate:g} Hz = {steps:.3g})"
+            )
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ValueError(
                 "simulation.horizon must be a whole number of control periods"

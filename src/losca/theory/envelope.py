@@ -27,6 +27,8 @@ from .falsify import falsify
 __all__ = ["REGIONS", "Envelope", "compute_envelope", "empirical_speed_limit", "empirical_worst_case"]
 
 REGIONS = ("paper", "strict", "numerical", "empirical")
+CHUNK = 2_000
+"""Encounters flown between two progress reports."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ def _encounter_spec(horizon: float):
     return campaign_from_dict(data)
 
 
-def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 72, law=None, sensor=None) -> np.ndarray:
+def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 72, law=None, sensor=None, progress=None) -> np.ndarray:
     """Smallest minimum distance over relative headings, per (R, V_o), with the LOS law and latched
     detection at R (``law`` / ``sensor``: a :class:`~losca.flight.laws.LawChoice` / sensor overriding the
     paper law and the ideal sensor). The obstacle is on an exact collision course whose CPA lies far enough ahead that
@@ -100,8 +102,14 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
         schedule_w=np.zeros((n, 0)),
         seeds=np.zeros(n, dtype=np.uint64),
     )
-    result = run_batch(lower(spec, draws, avoidance=True, law=law, sensor=sensor))
-    return result.min_distance.reshape(rr.shape).min(axis=2)
+    batch = lower(spec, draws, avoidance=True, law=law, sensor=sensor)
+    distances = np.empty(n)
+    for first in range(0, n, CHUNK):
+        rows = slice(first, min(first + CHUNK, n))
+        distances[rows] = run_batch(batch.rows(rows)).min_distance
+        if progress:
+            progress(rows.stop / n)
+    return distances.reshape(rr.shape).min(axis=2)
 
 
 def compute_envelope(
@@ -113,6 +121,7 @@ def compute_envelope(
     turn_rate_max: float = D.TURN_RATE_MAX,
     law=None,
     sensor=None,
+    progress=None,
 ) -> Envelope:
     base = replace(inputs or CertificateInputs(), eta0=eta0)
     radii = np.geomspace(100.0, 5000.0, 18) if radii is None else np.asarray(radii, float)
@@ -127,7 +136,7 @@ def compute_envelope(
             regions["strict"][i, j] = strict.holds
             others = all(c.holds for name, c in strict.conditions.items() if name != "(11)")
             regions["numerical"][i, j] = others and numerical is not None and speed <= numerical
-    worst = empirical_worst_case(radii, speeds, headings, law, sensor)
+    worst = empirical_worst_case(radii, speeds, headings, law, sensor, progress)
     regions["empirical"] = worst >= base.dsf
     return Envelope(radii, speeds, regions, worst, base.dsf, eta0, numerical)
 
