@@ -381,6 +381,7 @@ def campaign(
     if fail_on_violation and max_risk_ratio is None:
         raise LoscaError("--fail-on-violation needs --max-risk-ratio (the risk ratio a campaign may not exceed)")
     plan = plan_campaign(load_campaign_spec(spec), n, seed)
+    require("pyarrow", "campaign shards")
     require("matplotlib", "campaign figures")
     folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
     start = time.perf_counter()
@@ -671,7 +672,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     args = sys.argv[1:] if argv is None else list(argv)
     try:
-        app(args=args or ["--help"], prog_name="losca", standalone_mode=False)
+        code = app(args=args or ["--help"], prog_name="losca", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
     except typer.Abort:
@@ -683,4 +684,7 @@ def main(argv: list[str] | None = None) -> int:
     except LoscaError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2
-    return 0
+    except OSError as exc:
+        typer.echo(f"error: {exc.filename or 'output'}: {exc.strerror or type(exc).__name__}", err=True)
+        return 2
+    return code if isinstance(code, int) else 0

@@ -192,6 +192,8 @@ def write_shard(path: Path, columns: dict, fingerprint: str, index: int) -> None
     pq.write_table(table, tmp)
     with open(tmp, "rb") as f:
         os.fsync(f.fileno())
+    if path.is_dir():
+        shutil.rmtree(path)  # a folder where a shard belongs: replaced like any damaged shard
     os.replace(tmp, path)
 
 

@@ -1,0 +1,297 @@
+"""Every input answered: exit 0 or 2, one line, no traceback, nothing written on refusal, finite outputs."""
+
+import copy
+import json
+import math
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from losca.cli import main
+from losca.core.geometry import wrap_angle
+from losca.scenarios import _builtin_files
+
+SCENARIO = tomllib.loads(_builtin_files()["paper-scenario-1-v1"].read_text())
+CAMPAIGN = tomllib.loads(_builtin_files("campaigns")["straight-line-v1"].read_text())
+NASTY = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e12, -1.0, 0.0, "text", True, [1, 2], {"a": 1}, None]
+
+
+def _paths(doc, prefix=()):
+    for key, value in doc.items():
+        yield (*prefix, key)
+        if isinstance(value, dict):
+            yield from _paths(value, (*prefix, key))
+
+
+def _mutate(doc, path, action, value):
+    out = copy.deepcopy(doc)
+    parent = out
+    for key in path[:-1]:
+        parent = parent[key]
+    key = path[-1]
+    if action == "delete":
+        del parent[key]
+    elif action == "rename":
+        parent[f"{key}_x"] = parent.pop(key)
+    else:
+        parent[key] = value
+    return out
+
+
+def _toml(doc) -> str:
+    """A TOML writer for the mutated documents (strings, numbers, booleans, lists, tables)."""
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        raise TypeError(v)
+
+    lines, tables = [], []
+
+    def emit(table, name):
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict) or not v or name == ""}
+        nested = {k: v for k, v in table.items() if isinstance(v, dict) and v and k not in scalars}
+        if name:
+            tables.append(f"[{name}]")
+        for k, v in table.items():
+            if k in nested:
+                continue
+            if v is None:
+                continue
+            (tables if name else lines).append(f"{k} = {value(v)}")
+        for k, v in nested.items():
+            emit(v, f"{name}.{k}" if name else k)
+
+    top = {k: v for k, v in doc.items() if not isinstance(v, dict)}
+    emit(top, "")
+    for k, v in doc.items():
+        if isinstance(v, dict):
+            emit(v, k)
+    return "\n".join(lines + tables) + "\n"
+
+
+def _cli(capsys, *args):
+    code = main([str(a) for a in args])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _answered(code, err):
+    assert code in (0, 1, 2), code
+    assert "Traceback" not in err
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("error: "), err
+
+
+mutation = st.tuples(st.sampled_from(["delete", "rename", "replace"]), st.sampled_from(NASTY))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(list(_paths(SCENARIO))), mutation)
+def test_mutated_scenario_files_are_answered(tmp_path_factory, capsys, path, change):
+    folder = tmp_path_factory.mktemp("scenario")
+    doc = _mutate(SCENARIO, path, *change)
+    file = folder / "case.toml"
+    file.write_text(_toml(doc))
+    out = folder / "out"
+    code, stdout, err = _cli(capsys, "run", file, "--out", out, "--json")
+    _answered(code, err)
+    if code == 2:
+        assert not out.exists()
+    else:
+        summary = json.loads(stdout)
+        assert summary["min_distance"] is not None and math.isfinite(summary["min_distance"])
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(list(_paths(CAMPAIGN))), mutation)
+def test_mutated_campaign_specs_are_answered(tmp_path_factory, capsys, path, change):
+    folder = tmp_path_factory.mktemp("campaign")
+    doc = _mutate(CAMPAIGN, path, *change)
+    doc["shard_size"] = doc.get("shard_size", 50) if not isinstance(doc.get("shard_size"), int) else 50
+    file = folder / "spec.toml"
+    file.write_text(_toml(doc))
+    out = folder / "out"
+    code, stdout, err = _cli(capsys, "campaign", file, "--n", 50, "--out", out, "--json")
+    _answered(code, err)
+    if code == 2:
+        assert not out.exists()
+    else:
+        summary = json.loads(stdout)
+        assert summary["encounters"] == 50
+
+
+ARGUMENTS = {
+    "--obstacle-speed": ["1e300", "-1", "nan", "inf", "abc", "5"],
+    "--law": ["biased:beta=9", "pn", "paper:k=abc", "paper:k", "biased:policy=sideways", "adaptive:rate=1e-300", "mvp:protect_radius=100"],
+    "--sensor": ["lidar", "camera-poor", ""],
+    "--format": ["xlsx", "parquet"],
+}
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.dictionaries(st.sampled_from(sorted(ARGUMENTS)), st.integers(0, 6), min_size=1, max_size=3))
+def test_run_arguments_are_answered(tmp_path_factory, capsys, choice):
+    folder = tmp_path_factory.mktemp("args")
+    args = ["run", "paper-scenario-1-v1", "--out", folder / "out", "--json"]
+    for option, k in choice.items():
+        values = ARGUMENTS[option]
+        args += [option, values[k % len(values)]]
+    code, stdout, err = _cli(capsys, *args)
+    _answered(code, err)
+    if code == 0:
+        assert math.isfinite(json.loads(stdout)["min_distance"])
+    else:
+        assert not (folder / "out").exists()
+
+
+def test_out_that_is_a_file_or_under_a_file(tmp_path, capsys):
+    file = tmp_path / "taken"
+    file.write_text("x")
+    for out in (file, file / "below"):
+        for args in (["run", "paper-scenario-1-v1"], ["campaign", "straight-line-v1", "--n", "10"], ["compare", "straight-line-v1", "--n", "10"]):
+            code, _, err = _cli(capsys, *args, "--out", out)
+            _answered(code, err)
+            assert code == 2 and "is a file, not a folder" in err
+    assert file.read_text() == "x"
+
+
+def test_run_refuses_a_used_folder_without_force_and_fails_on_violation(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert _cli(capsys, "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", out, "--json")[0] == 0
+    code, _, err = _cli(capsys, "run", "paper-scenario-1-v1", "--out", out)
+    assert code == 2 and "pass --force" in err
+    assert _cli(capsys, "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", out, "--force", "--fail-on-violation", "--json")[0] == 0
+    code, stdout, _ = _cli(capsys, "run", "paper-scenario-1-v1", "--obstacle-speed", "23", "--out", out, "--force", "--fail-on-violation", "--json")
+    assert code == 1 and json.loads(stdout)["safety_distance_kept"] is False  # 24.3 m < d_sf = 50 m
+
+
+def test_campaign_manifest_and_shard_damage(tmp_path, capsys):
+    out = tmp_path / "c"
+    args = ["campaign", "straight-line-v1", "--n", "40", "--out", out, "--json"]
+    assert _cli(capsys, *args)[0] == 0
+    manifest = (out / "campaign.json").read_bytes()
+    for damage in (b"[1, 2, 3]", bytes(range(256))):
+        (out / "campaign.json").write_bytes(damage)
+        code, _, err = _cli(capsys, *args, "--resume")
+        _answered(code, err)
+        assert code == 2 and "campaign.json" in err
+    (out / "campaign.json").write_bytes(manifest)
+    shard = out / "shards" / "shard-000000.parquet"
+    reference = json.loads((out / "summary.json").read_text())
+    raw = bytearray(shard.read_bytes())
+    for position in (8, len(raw) // 2, len(raw) - 20):
+        damaged = bytearray(raw)
+        damaged[position] = 0xFF
+        shard.write_bytes(bytes(damaged))
+        code, stdout, err = _cli(capsys, *args, "--resume")
+        assert code == 0, err
+        assert json.loads(stdout)["risk_ratio"] == reference["risk_ratio"]
+    shard.unlink()
+    shard.mkdir()
+    code, _, err = _cli(capsys, *args, "--resume")
+    _answered(code, err)
+
+
+def test_a_second_writer_is_locked_out(tmp_path, capsys):
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / ".lock").write_text(str(os.getppid()))  # a live process holds the folder
+    code, _, err = _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--out", out, "--force")
+    assert code == 2 and f"another losca process (pid {os.getppid()}) is writing to" in err
+    (out / ".lock").write_text("999999999")  # a dead one: taken over
+    assert _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--out", out, "--force", "--json")[0] == 0
+    assert not (out / ".lock").exists()
+
+
+def test_dask_addresses_are_answered_before_anything_is_written(tmp_path, capsys, monkeypatch):
+    import losca.evaluation.campaign as campaign
+
+    out = tmp_path / "c"
+    code, _, err = _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--dask", "nonsense", "--out", out)
+    assert code == 2 and "--dask must be 'local' or a scheduler address" in err and not out.exists()
+    monkeypatch.setattr(campaign, "DASK_TIMEOUT_S", 1.0)
+    code, _, err = _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--dask", "tcp://127.0.0.1:1", "--out", out)
+    assert code == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in err and not out.exists()
+
+
+def test_numbers_at_the_edges():
+    assert math.isnan(wrap_angle(math.nan))
+    from losca.flight.laws import make_law
+
+    choice = make_law("adaptive")
+    command, params, memory = choice.law.command, tuple(choice.row()), tuple(choice.law.memory.values())
+    for stamp in (0.0, 5e-324, 1e-300, math.inf, math.inf):
+        omega, memory = command(1.0, 0.3, 23.0, 0.5, stamp, 1.0, 1.0, params, memory)
+        assert math.isfinite(omega) and math.isfinite(memory[4])  # the filtered bearing rate stays finite
+
+
+def test_memory_is_estimated_before_recording(capsys, tmp_path):
+    text = _builtin_files()["paper-scenario-1-v1"].read_text().replace("horizon = 300.0", "horizon = 90000.0").replace("control_rate = 100.0", "control_rate = 1000.0")
+    file = tmp_path / "long.toml"
+    file.write_text(text.replace("time = 33.0", "time = 33.0"))
+    code, _, err = _cli(capsys, "run", file, "--out", tmp_path / "o")
+    assert code == 2 and "GiB (limit 2 GiB)" in err and not (tmp_path / "o").exists()
+
+
+def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
+    probe = "import sys, losca; print(sorted(m for m in ('scipy.optimize', 'numba', 'pyarrow', 'matplotlib') if m in sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]"
+    blocker = tmp_path / "block"
+    blocker.mkdir()
+    (blocker / "sitecustomize.py").write_text(
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('pyarrow', 'matplotlib', 'plotly', 'dask', 'distributed', 'jsbsim'):\n"
+        "            raise ImportError(name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocker), os.environ.get("PYTHONPATH", "")])}
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, env=env, cwd=tmp_path)
+
+    assert cli("run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json").returncode == 0
+    assert cli("certify", "--json").returncode == 0
+    for args, extra in ((["reproduce", "--out", "r"], "plots"), (["run", "paper-scenario-1-v1", "--format", "parquet", "--out", "p"], "parquet"),
+                        (["campaign", "straight-line-v1", "--n", "10", "--out", "c"], "parquet")):  # fmt: skip
+        proc = cli(*args)
+        assert proc.returncode == 2 and f"pip install 'losca[{extra}]'" in proc.stderr, proc.stderr
+        assert not (tmp_path / args[-1]).exists()
+
+
+def test_help_shows_units_choices_and_the_version(capsys):
+    code, out, _ = _cli(capsys, "run", "--help")
+    assert code == 0 and "[m/s]" in out and "ideal|camera-good|camera-poor" in out and "csv|parquet" in out
+    from losca import __version__
+
+    assert _cli(capsys, "--version") == (0, f"losca {__version__}\n", "")
+
+
+def test_every_command_takes_json(capsys):
+    from losca.cli import app
+
+    import typer.main
+
+    command = typer.main.get_command(app)
+    for name, sub in command.commands.items():
+        assert "--json" in {opt for p in sub.params for opt in p.opts}, name
