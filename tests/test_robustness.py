@@ -7,10 +7,7 @@ import os
 import subprocess
 import sys
 import tomllib
-from pathlib import Path
 
-import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -288,9 +285,9 @@ def test_help_shows_units_choices_and_the_version(capsys):
 
 
 def test_every_command_takes_json(capsys):
-    from losca.cli import app
-
     import typer.main
+
+    from losca.cli import app
 
     command = typer.main.get_command(app)
     for name, sub in command.commands.items():

@@ -8,7 +8,7 @@ import pytest
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from losca import load_scenario  # noqa: E402
+from losca import ParameterError, load_scenario  # noqa: E402
 from losca.flight.lowering import lower_scenario  # noqa: E402
 from losca.flight.sim import simulate  # noqa: E402
 from losca.sixdof import JSBSimAircraft, fly_sixdof, steady_turn_error  # noqa: E402
@@ -60,3 +60,14 @@ def test_sixdof_campaign_runs_on_the_campaign_draws():
     result = sixdof_campaign(load_campaign_spec("straight-line-v1"), 6, seed=1, workers=2)
     assert result["encounters"] == 6 and len(result["min_distance_sixdof"]) == 6
     assert 0.0 <= result["nmac_rate_sixdof"] <= 1.0
+
+
+def test_sixdof_flies_a_noisy_sensor_and_another_law(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    scenario = load_scenario("paper-scenario-1-v1")
+    short = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"horizon": 60.0})})
+    result = fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="biased:beta=0.5", sensor="camera-good"))
+    assert np.isfinite(result.min_distance) and result.avoidance_intervals
+    assert np.abs(result.data["omega_cmd"]).max() <= 0.2 + 1e-12
+    with pytest.raises(ParameterError, match="flies LOS-only laws only"):
+        fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="mvp"))

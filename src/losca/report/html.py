@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import platform
 from pathlib import Path
 
@@ -116,7 +117,11 @@ def _campaign(folder: Path, go):
             cumulative.append(running / total)
         fig.add_scatter(x=hist["edges"][1:] + [hist["edges"][-1]], y=cumulative, name=label, line={"shape": "hv"})
     fig.add_vline(x=summary["nmac_distance"], line={"color": "red"}, annotation_text="NMAC")
-    fig.update_layout(title="Minimum-distance CDF (unavoided: a step at 0 when every encounter is a collision course)", xaxis={"type": "log", "title": "minimum distance [m]"}, yaxis_title="fraction of encounters")
+    fig.update_layout(
+        title="Minimum-distance CDF (unavoided: a step at 0 when every encounter is a collision course)",
+        xaxis={"type": "log", "title": "minimum distance [m]", "range": [math.log10(hist["edges"][1]), math.log10(hist["edges"][-1])]},
+        yaxis={"title": "fraction of encounters", "range": [0, 1.02]},
+    )
     figures.append(fig)
     spec = manifest["manifest"]["spec"]
     parameters = {"spec": spec["id"], "n": manifest["manifest"]["n"], "seed": manifest["manifest"]["seed"], "law": spec["avoidance"]["law"],

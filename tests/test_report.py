@@ -1,0 +1,76 @@
+"""The HTML report: self-contained (no network fetch), and checked in a real headless browser."""
+
+import json
+import shutil
+
+import pytest
+
+from losca.cli import main
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+DRIVER = shutil.which("chromedriver")
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory):
+    root = tmp_path_factory.mktemp("reports")
+    commands = {
+        "reproduce": ["reproduce", "--out", root / "reproduce", "--horizon-cap", "60"],
+        "campaign": ["campaign", "straight-line-v1", "--n", "400", "--seed", "3", "--out", root / "campaign"],
+        "compare": ["compare", "straight-line-v1", "--laws", "paper,biased,mvp", "--n", "300", "--out", root / "compare"],
+    }
+    for args in commands.values():
+        assert main([str(a) for a in args]) == 0
+    for name in commands:
+        assert main(["report", str(root / name)]) == 0
+    return root
+
+
+def test_reports_are_self_contained(folders):
+    for name in ("reproduce", "campaign", "compare"):
+        page = (folders / name / "report.html").read_text()
+        after_library = page.split("</script>", 1)[1]
+        assert "<script src=" not in page and 'href="http' not in after_library and "cdn.plot.ly" not in after_library
+        assert "Run and versions" in page and "losca" in page
+
+
+def test_report_refuses_a_folder_it_cannot_read(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "holds no output of losca reproduce, campaign or compare" in capsys.readouterr().err
+    assert main(["report", str(tmp_path / "missing")]) == 2
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(CHROMIUM is None or DRIVER is None, reason="no Chromium/chromedriver installed (apt-get install chromium chromium-driver)")
+def test_reports_render_in_a_real_browser(folders):
+    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed (pip install selenium)")
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.by import By
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--host-resolver-rules=MAP * ~NOTFOUND"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    try:
+        campaign = json.loads((folders / "campaign" / "summary.json").read_text())
+        compare = json.loads((folders / "compare" / "compare.json").read_text())
+        expected = {
+            "reproduce": ["Claims table", "paper-scenario-1-v1"],
+            "campaign": [f"{campaign['risk_ratio']:.4g}", "straight-line-v1"],
+            "compare": [f"{compare['laws']['biased']['risk_ratio']:.4g}", "mvp"],
+        }
+        for name, numbers in expected.items():
+            driver.get((folders / name / "report.html").as_uri())
+            plots = driver.find_elements(By.CSS_SELECTOR, "div.plot > div")
+            assert plots, name
+            rendered = driver.execute_script("return Array.from(document.querySelectorAll('.js-plotly-plot')).map(p => p.querySelectorAll('.main-svg').length)")
+            assert len(rendered) == len(plots) and all(n > 0 for n in rendered), (name, rendered)
+            text = driver.find_element(By.TAG_NAME, "body").text
+            for number in numbers:
+                assert number in text, (name, number)
+            errors = [entry for entry in driver.get_log("browser") if entry["level"] == "SEVERE"]
+            assert not errors, (name, errors)
+    finally:
+        driver.quit()
