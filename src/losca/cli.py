@@ -265,15 +265,20 @@ def _certify_design(inputs, mode: str, as_json: bool) -> None:
     if result.best is None:
         console.print(f"No design satisfies every condition ({mode} mode, {goal}); {result.evaluated} designs evaluated.")
         return
-    table = Table("k [1/s]", "d_d [m]", "c_d", "lambda_v", "objective", title=f"Design search ({mode} mode): {goal}")
+    unit = "m/s" if objective == "speed" else "m"
+    table = Table("k [1/s]", "d_d [m]", "c_d", "lambda_v [1/s]", f"objective [{unit}]", title=f"Design search ({mode} mode): {goal}")
     for d in result.table:
         table.add_row(f"{d.k:.4g}", f"{d.dd:.4g}", f"{d.cd:.4g}", f"{d.lambda_v:.4g}", f"{d.objective:.5g}")
     console.print(table)
+    from .theory.design import DD_RANGE, DETECTION_RADIUS_MAX, GAIN_RANGE
+
+    limit = "" if inputs.detection_radius is not None else f", detection within {DETECTION_RADIUS_MAX:g} m (d_d / c_d)"
+    console.print(f"searched k in [{GAIN_RANGE[0]:g}, {GAIN_RANGE[1]:g}] 1/s, d_d in [{DD_RANGE[0]:g}, {DD_RANGE[1]:g}] m{limit}")
     best = result.best
     failing = [c.name for c in best.certificate.conditions.values() if not c.holds and not (objective == "radius" and c.name == "(8)")]
     console.print(
         f"optimum: k = {best.k:.5g}, d_d = {best.dd:.5g} m, c_d = {best.cd:.5g}, lambda_v = {best.lambda_v:.5g}: "
-        f"{'largest V_o' if objective == 'speed' else 'smallest R'} = {best.objective:.5g}"
+        f"{'largest V_o' if objective == 'speed' else 'smallest R'} = {best.objective:.5g} {unit}"
         f" ({'every condition holds' if not failing else 'FAILS ' + ', '.join(failing)}; {result.evaluated} designs evaluated)"
     )
 

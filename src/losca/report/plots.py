@@ -25,8 +25,8 @@ def _panel_title(result: SimulationResult) -> str:
 
 
 def _shade(ax, result: SimulationResult) -> None:
-    for start, end in result.avoidance_intervals:
-        ax.axvspan(start, end, color=SWITCH_COLOUR, alpha=0.12, lw=0)
+    for k, (start, end) in enumerate(result.avoidance_intervals):
+        ax.axvspan(start, end, color=SWITCH_COLOUR, alpha=0.12, lw=0, label="avoidance on" if k == 0 else None)
 
 
 def _grid(n: int, title: str):
@@ -43,7 +43,8 @@ def _save(fig, path: Path) -> Path:
 
 
 def scenario1_paths(pairs, marks, path: Path) -> Path:
-    """Fig. 3: paths; circles at the ``marks`` times; white circle: unavoided UAV at the last mark."""
+    """Fig. 3: paths; filled circles at the ``marks`` times (labelled on both vehicles); white circle: the
+    unavoided UAV at the last mark."""
     fig, axes = _grid(len(pairs), "Scenario 1: UAV (blue) and obstacle (red) paths")
     for ax, (avoided, unavoided) in zip(axes, pairs):
         d = avoided.data
@@ -55,8 +56,10 @@ def scenario1_paths(pairs, marks, path: Path) -> Path:
             ax.plot(d["x_r"][i], d["y_r"][i], "o", color=UAV_COLOUR, ms=6)
             ax.plot(d["x_o"][i], d["y_o"][i], "o", color=OBSTACLE_COLOUR, ms=6)
             ax.annotate(f"{t:g} s", (d["x_r"][i], d["y_r"][i]), fontsize=7, xytext=(4, -10), textcoords="offset points")
+            ax.annotate(f"{t:g} s", (d["x_o"][i], d["y_o"][i]), fontsize=7, color=OBSTACLE_COLOUR, xytext=(4, 4), textcoords="offset points")
         j = _at(unavoided, marks[-1])
-        ax.plot(unavoided.data["x_r"][j], unavoided.data["y_r"][j], "o", mfc="white", mec="k", ms=7)
+        ax.plot(unavoided.data["x_r"][j], unavoided.data["y_r"][j], "o", mfc="white", mec="k", ms=7, label=f"UAV without avoidance at {marks[-1]:g} s")
+        ax.plot([], [], "o", color="0.5", ms=6, label="positions at " + ", ".join(f"{t:g}" for t in marks) + " s")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(_panel_title(avoided))
         ax.set_xlabel("x [m]")
@@ -79,14 +82,18 @@ def scenario1_rates(results, path: Path) -> Path:
 
 
 def scenario1_eta(results, path: Path) -> Path:
-    """Fig. 5: eta (dashed) and the avoidance switch."""
-    fig, axes = _grid(len(results), "Scenario 1: $\\eta$ (dashed) and avoidance switch (red)")
+    """Fig. 5: eta (dashed, left axis) and the avoidance switch (its own axis, right)."""
+    fig, axes = _grid(len(results), "Scenario 1: $\\eta$ (dashed, left axis) and avoidance switch (red, right axis)")
     for ax, r in zip(axes, results):
-        ax.plot(r.data["t"], r.data["eta"], color=UAV_COLOUR, ls="--", label="$\\eta$ [rad]")
-        ax.step(r.data["t"], r.data["switch"], color=OBSTACLE_COLOUR, where="post", label="switch")
+        ax.plot(r.data["t"], r.data["eta"], color=UAV_COLOUR, ls="--", label="$\\eta$")
+        ax.set_ylabel("$\\eta$ [rad]")
+        switch = ax.twinx()
+        switch.step(r.data["t"], r.data["switch"], color=OBSTACLE_COLOUR, where="post", label="switch")
+        switch.set_ylim(-0.1, 1.1)
+        switch.set_yticks([0, 1], ["off", "on"])
+        switch.set_ylabel("avoidance switch")
         ax.set_title(_panel_title(r))
         ax.set_xlabel("t [s]")
-    axes[0].legend(fontsize=8)
     return _save(fig, path)
 
 
@@ -118,7 +125,10 @@ def scenario2_paths(result: SimulationResult, marks, path: Path) -> Path:
         ax.plot(d["x_r"][i], d["y_r"][i], "o", color=UAV_COLOUR)
         ax.plot(d["x_vt"][i], d["y_vt"][i], "o", mfc="white", mec="k")
         ax.plot(d["x_o"][i], d["y_o"][i], "o", color=OBSTACLE_COLOUR)
-        ax.annotate(f"{t:g} s", (d["x_r"][i], d["y_r"][i]), fontsize=7, xytext=(4, -10), textcoords="offset points")
+        for key_x, key_y, colour in (("x_r", "y_r", UAV_COLOUR), ("x_o", "y_o", OBSTACLE_COLOUR), ("x_vt", "y_vt", TARGET_COLOUR)):
+            ax.annotate(f"{t:g} s", (d[key_x][i], d[key_y][i]), fontsize=7, color=colour, xytext=(4, -10), textcoords="offset points")
+    ax.plot([], [], "o", color="0.5", label="positions at " + ", ".join(f"{t:g}" for t in marks) + " s")
+    ax.plot([], [], "o", mfc="white", mec="k", label="virtual target at those times")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -200,9 +210,15 @@ def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
     ax.axvline(summary["nmac_distance"], color=OBSTACLE_COLOUR, lw=1, label="NMAC distance")
     ax.set_xscale("log")
     ax.set_xlim(0.1, 1e4)
+    ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("minimum distance [m]")
     ax.set_ylabel("fraction of encounters")
     ax.set_title(f"{summary['spec']}: minimum-distance CDF")
+    if summary.get("p_nmac_without") == 1.0:
+        ax.text(
+            0.02, 0.9, "without avoidance every encounter is an NMAC\n(collision courses): its CDF is 1 from the smallest distance",
+            transform=ax.transAxes, fontsize=7, va="top",
+        )  # fmt: skip
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)

@@ -67,6 +67,8 @@ def _candidate(base: CertificateInputs, mode: str, objective: str, k: float, dd:
     if not all(c.holds for c in needed):
         return cert, None
     if objective == "speed":
+        if base.detection_radius is None and dd / cert.c_d > DETECTION_RADIUS_MAX:
+            return cert, None  # it would need the obstacle detected farther away than any sensor sees
         return cert, cert.obstacle_speed_max
     radius = cert.min_detection_radius
     return cert, (None if radius is None or not math.isfinite(radius) else -radius)
@@ -93,8 +95,10 @@ def design_search(
     n_k, n_d, n_c, n_l = grid
     found: list[Design] = []
     evaluated = 0
-    for k in np.geomspace(0.3, 30.0, n_k):
-        for dd in np.geomspace(2.0, 5000.0, n_d):
+    (k_low, k_high), (dd_low, dd_high) = GAIN_RANGE, DD_RANGE
+    gains = [k for k in np.geomspace(0.3, 30.0, n_k) if k_low <= k <= k_high]
+    for k in gains:
+        for dd in np.geomspace(2.0, dd_high, n_d):
             for cf in np.linspace(0.05, 0.995, n_c):
                 for lf in np.linspace(0.05, 0.95, n_l):
                     cert, value = _candidate(base, mode, objective, k, dd, cf, lf)
@@ -113,6 +117,8 @@ def design_search(
         def cost(z):
             nonlocal evaluated
             evaluated += 1
+            if not (k_low <= math.exp(z[0]) <= k_high and dd_low <= math.exp(z[1]) <= dd_high):
+                return math.inf
             _, value = _candidate(base, mode, objective, math.exp(z[0]), math.exp(z[1]), _expit(z[2]), _expit(z[3]))
             return -value if value is not None else math.inf
 
@@ -127,6 +133,14 @@ def design_search(
         best = replace(best, objective=best.objective if objective == "speed" else -best.objective)
     table = [d if objective == "speed" else replace(d, objective=-d.objective) for d in ranked[:keep]]
     return DesignResult(mode, objective, best, table, evaluated)
+
+
+GAIN_RANGE = (0.1, 10.0)
+"""Gains k searched [1/s]: beyond 10 1/s the law saturates the 0.2 rad/s turn rate at eta = 0.02 rad."""
+DD_RANGE = (1.0, 5000.0)
+"""d_d searched [m]."""
+DETECTION_RADIUS_MAX = 20_000.0
+"""Without a given detection radius, a design may need detection at most this far [m] (d_d / c_d)."""
 
 
 def _logit(p: float) -> float:
