@@ -160,3 +160,10 @@ def test_every_public_parameter_is_documented(name, obj):
     if wanted and not (inspect.isclass(obj) and issubclass(obj, Exception)):
         missing = [p for p in wanted if p not in _documented(doc)]
         assert not missing, f"{name}: undocumented parameters {missing}"
+
+
+def test_the_file_format_reference_is_current():
+    from losca.report.formats import reference_markdown
+
+    page = (PACKAGE.parents[1] / "docs" / "files.md").read_text(encoding="utf-8")
+    assert page == reference_markdown(), "docs/files.md is stale: python -m losca.report.formats > docs/files.md"
