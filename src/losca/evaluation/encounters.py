@@ -36,6 +36,8 @@ __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encou
 
 
 class Constant(Spec):
+    """Every encounter the same ``value``."""
+
     kind: Literal["constant"]
     value: float
 
@@ -47,6 +49,8 @@ class Constant(Spec):
 
 
 class Uniform(Spec):
+    """Uniform on [``low``, ``high``]."""
+
     kind: Literal["uniform"]
     low: float
     high: float
@@ -118,6 +122,8 @@ class EncounterSpec(Spec):
 
 
 class StraightBehaviour(Spec):
+    """The obstacle flies straight at its drawn speed and heading."""
+
     kind: Literal["straight"]
 
 
@@ -151,6 +157,9 @@ Behaviour = Annotated[Union[StraightBehaviour, RandomTurnsBehaviour, PursuerBeha
 
 
 class CampaignSimulation(SimulationSpec):
+    """Horizon and controller rate; the early stop (past CPA, range opening beyond the release range) and a
+    collision distance below which a run stops."""
+
     early_stop: bool = True
     collision_distance: Distance = 0.0
 
@@ -166,6 +175,8 @@ class CampaignAvoidance(AvoidanceSpec):
 
 
 class Bins(Spec):
+    """Bin edges of the summary's tables by obstacle speed [m/s] and detection range [m]."""
+
     obstacle_speed: list[float] = Field(default=[0.0, 8.0, 16.0, 24.0, 32.0], min_length=2)
     detection_range: list[float] = Field(default=[500.0, 1000.0, 1500.0, 2000.0], min_length=2)
 

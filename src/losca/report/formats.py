@@ -79,7 +79,7 @@ def _default(field) -> str:
 
 
 def _first_paragraph(model) -> str:
-    doc = inspect.getdoc(model) or ""
+    doc = inspect.cleandoc(model.__dict__.get("__doc__") or "")
     return " ".join(doc.split("\n\n")[0].split())
 
 

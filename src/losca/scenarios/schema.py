@@ -121,6 +121,8 @@ class _PlacedObstacle(Spec):
 
 
 class StaticObstacle(_PlacedObstacle):
+    """A static obstacle (V_o = 0) at x, y or placed by ``[obstacle.at]``."""
+
     kind: Literal["static"]
 
 
@@ -132,6 +134,8 @@ class StraightObstacle(_PlacedObstacle):
 
 
 class TurnEntry(Spec):
+    """One entry of a turn schedule: ``turn_rate`` held from ``time`` on."""
+
     time: Time
     turn_rate: TurnRate
 
