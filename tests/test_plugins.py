@@ -128,3 +128,15 @@ def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
         runs[name] = (tmp_path / name / "timeseries.csv").read_bytes()
     assert runs["flags"] == runs["file"]
     assert json.loads((tmp_path / "flags" / "summary.json").read_text())["law"] == "biased:beta=0.5"
+
+
+def test_envelope_flies_any_law_and_sensor():
+    from losca.flight.sensors import sensor_profile
+    from losca.theory.envelope import empirical_worst_case
+
+    radii, speeds = np.array([800.0]), np.array([5.0, 20.0])
+    paper = empirical_worst_case(radii, speeds, 8)
+    ours = empirical_worst_case(radii, speeds, 8, law=make_law("tests-paper"))
+    assert np.array_equal(paper, ours)
+    other = empirical_worst_case(radii, speeds, 8, law=make_law("abeam"), sensor=sensor_profile("camera-good"))
+    assert other.shape == (1, 2) and np.all(np.isfinite(other))

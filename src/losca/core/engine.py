@@ -172,7 +172,8 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
     """One control step of guidance on the latest bearing (``stamp``: its capture time, -inf: none).
 
     The bearing is valid while at most SWITCH.coast_time old; the switch sees whether a valid (and,
-    with the threat test, near-constant) bearing exists; the law ``law`` (a literal key) commands.
+    with the threat test, near-constant) bearing exists; the law ``law`` (a literal key) takes in the
+    bearing and commands, and its command applies only while the switch is on.
     Returns (switch state, law memory, threat-filter state, omega_ca [rad/s]).
     """
     valid = 1.0 if t - stamp <= sw[SWITCH.coast_time] else 0.0
@@ -183,7 +184,7 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
         law, t, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], x[s.psi_o], v_r, v_o,
         bearing, stamp, valid, on, omega_max, params, memory,
     )  # fmt: skip
-    return on, memory, threat, omega_ca
+    return on, memory, threat, omega_ca if on != 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -419,6 +420,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                     law, t_end, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], x[s.psi_o], v_r, v_o,
                     bearing, stamp, valid, on, omega_max, params, memory,
                 )  # fmt: skip
+                omega_end = omega_end if on != 0.0 else 0.0
                 u = (v_r, omega_tr, omega_end, saturate(omega_tr + omega_end, -omega_max, omega_max), v_o, omega_o)
                 _record_row(record, flown, t_end, x, u, on, bearing, stamp)
                 record[flown + 1 :, :] = np.nan

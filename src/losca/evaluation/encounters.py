@@ -369,7 +369,7 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
 def _nominal_record(spec: CampaignSpec) -> tuple[np.ndarray, float]:
     """The UAV's unavoided nominal task over the horizon, recorded (the obstacle static, far away)."""
     uav, state, path = uav_rows(spec.uav, 1)
-    guidance = guidance_rows(None, 1, switch=None)
+    guidance = guidance_rows(None, 1, switch=None, law=spec.avoidance.law_choice)
     x0 = initial_states({**state, "x_o": 1e12, "y_o": 1e12}, 1)
     batch = Batch(
         guidance.law, x0, run_rows(spec.simulation.control_rate, path, 1), uav, obstacle_rows(K.OBSTACLE_STATIC, 1),
@@ -423,8 +423,8 @@ def lower(
     uav, state, path = uav_rows(spec.uav, n)
     switch = {"mode": switching.DETECTION, "t_on": 0.0, "t_off": 0.0, "latched": 1.0 if avo.latched else 0.0}
     guidance = guidance_rows(
-        avo if avoidance else None, n, switch=switch, acquire_range=draws.detection_range,
-        release_range=draws.detection_range * avo.release_factor, law=law, sensor=sensor,
+        avo, n, switch=switch if avoidance else None, acquire_range=draws.detection_range,
+        release_range=draws.detection_range * avo.release_factor, law=law if avoidance else None, sensor=sensor,
     )  # fmt: skip
     behaviour = spec.obstacle
     if behaviour.kind == "pursuer":

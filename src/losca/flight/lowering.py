@@ -148,18 +148,20 @@ def guidance_rows(
     Parameters
     ----------
     avoidance : losca.scenarios.schema.AvoidanceSpec or None
-        The block; None (or the law ``none``) flies no avoidance: switch never on, ideal sensor.
+        The block (None: the law ``none``, unless ``law`` is given).
     n : int
         Encounters.
     switch : dict or None
-        The switch fields mode, t_on, t_off [s], latched (None: never on).
+        The switch fields mode, t_on, t_off [s], latched. None flies the unavoided arm: the switch never
+        turns on (the engine applies no command then) and the sensor is ideal; the law is kept, so that
+        both arms of an encounter fly one compiled kernel.
     acquire_range, release_range : float or ndarray
         The detector's ranges [m].
     law, sensor : optional
         Overrides of the block's law and sensor.
     """
     chosen = law if law is not None else (avoidance.law_choice if avoidance is not None else make_law(NO_LAW))
-    if avoidance is None or chosen.name == NO_LAW or switch is None:
+    if avoidance is None or switch is None or chosen.name == NO_LAW:
         values = {"mode": switching.NEVER, "t_on": 0.0, "t_off": 0.0, "latched": 0.0, "coast_time": 0.0, "threat_rate": 0.0, "threat_tau": 0.0}
         sensor_spec, acquire_range, release_range = sensor_profile("ideal"), math.inf, math.inf
     else:
@@ -256,7 +258,7 @@ def lower_scenario(
     run = run_rows(scenario.simulation.control_rate, path, 1)
     switch, acquire, release = _scenario_switch(scenario.avoidance)
     guidance = guidance_rows(
-        scenario.avoidance if avoidance else None, 1, switch=switch, acquire_range=acquire, release_range=release, law=law, sensor=sensor
+        scenario.avoidance, 1, switch=switch if avoidance else None, acquire_range=acquire, release_range=release, law=law, sensor=sensor
     )
     speed = 0.0
     if obstacle.kind in ("straight", "turn-schedule"):
@@ -294,7 +296,7 @@ def _place_obstacle(scenario, batch: Batch, speed: float) -> Batch:
     # The UAV's unavoided state at the placement time, flown by the same kernel.
     dt = float(batch.run[0, K.RUN.dt])
     n = round(at.time / dt)
-    nominal = guidance_rows(None, 1, switch=None)
+    nominal = guidance_rows(None, 1, switch=None, law=batch.law)
     unavoided = Batch(**{**batch.__dict__, "law": nominal.law, "params": nominal.params, "switch": nominal.switch, "sensor": nominal.sensor, "n_steps": n})
     at_t = tuple(fly(unavoided, threads=1).finals[0])
     v_r, _ = K.task_command(at_t, tuple(batch.uav[0]))

@@ -138,7 +138,7 @@ def simulate(
         scenario_id=scenario.id,
         obstacle_speed=float(batch.obstacle[0, OBSTACLE.speed]) if scenario.obstacle.kind in ("straight", "turn-schedule") else None,
         avoidance=avoidance,
-        law=batch.law.label,
+        law=batch.law.label if avoidance else "none",
         sensor=sensor_name if avoidance else "none",
         safety_distance=scenario.safety_distance,
         data=data,
