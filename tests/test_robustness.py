@@ -91,7 +91,7 @@ def _cli(capsys, *args):
 
 
 def _answered(code, err):
-    assert code in (0, 1, 2), code
+    assert code in (0, 2), code
     assert "Traceback" not in err
     if code == 2:
         assert len(err.strip().splitlines()) == 1 and err.startswith("error: "), err

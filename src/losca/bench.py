@@ -14,7 +14,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from numba import njit
 
 from .core.engine import RUN, SUMMARY
@@ -25,6 +24,7 @@ from .flight.engine import Batch, available_threads, run_batch
 from .flight.laws import Law, law_names, make_law, register_law
 from .flight.reference import simulate_reference
 from .flight.sim import fly_single
+from .seeds import generator
 
 SPEC = "straight-line-v1"
 REPEATS = 3
@@ -61,7 +61,7 @@ def _timed(fn):
 def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> dict:
     """Measure and return the figures (keys as ``losca bench --json``)."""
     spec = load_campaign_spec(SPEC)
-    draws = draw_encounters(spec, np.random.default_rng(seed), 0, n_batch * available_threads())
+    draws = draw_encounters(spec, generator(seed, 0), 0, n_batch * available_threads())
     batch = _stepping(lower(spec, draws, avoidance=True))
     user = batch.with_law(_user_law())
     for warm in (batch, user):

@@ -29,6 +29,16 @@ MAX_GAIN = 1e3
 MAX_STEPS = 10**8
 """Control periods of one run (horizon times control rate)."""
 
+def check_steps(horizon: float, control_rate: float) -> None:
+    """Refuse a run of more than :data:`MAX_STEPS` control periods (a ``ValueError`` naming both keys)."""
+    steps = horizon * control_rate
+    if steps > MAX_STEPS:
+        raise ValueError(
+            f"simulation.horizon x simulation.control_rate must be at most {MAX_STEPS} control periods"
+            f" (got {horizon:g} s x {control_rate:g} Hz = {steps:.3g})"
+        )
+
+
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Speed = Annotated[float, Field(ge=0, le=MAX_SPEED)]

@@ -30,7 +30,20 @@ from ..flight.lowering import guidance_rows, initial_states, obstacle_rows, run_
 from ..flight.sensors import SensorSpec
 from ..scenarios import load_document
 from ..scenarios.schema import AvoidanceSpec, SimulationSpec, UavSpec
-from ..spec import MAX_ANGLE, MAX_DURATION, MAX_RANGE, MAX_SPEED, MAX_STEPS, Distance, Gain, Positive, Spec, Speed, TurnRateBound, validate
+from ..spec import (
+    MAX_ANGLE,
+    MAX_DURATION,
+    MAX_RANGE,
+    MAX_SPEED,
+    Distance,
+    Gain,
+    Positive,
+    Spec,
+    Speed,
+    TurnRateBound,
+    check_steps,
+    validate,
+)
 
 __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
 
@@ -235,12 +248,7 @@ class CampaignSpec(Spec):
             raise ValueError(
                 f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {self.simulation.horizon:g})"
             )
-        steps = self.simulation.horizon * self.simulation.control_rate
-        if steps > MAX_STEPS:
-            raise ValueError(
-                f"simulation.horizon x simulation.control_rate must be at most {MAX_STEPS} control periods"
-                f" (got {self.simulation.horizon:g} s x {self.simulation.control_rate:g} Hz = {steps:.3g})"
-            )
+        check_steps(self.simulation.horizon, self.simulation.control_rate)
         return self
 
     @property

@@ -14,7 +14,6 @@ from ..errors import ScenarioError
 from ..flight.laws import LawChoice, make_law
 from ..flight.sensors import SensorSpec, sensor_profile
 from ..spec import (
-    MAX_STEPS,
     Angle,
     ControlRate,
     Coordinate,
@@ -27,6 +26,7 @@ from ..spec import (
     Time,
     TurnRate,
     TurnRateBound,
+    check_steps,
     validate,
 )
 
@@ -283,11 +283,7 @@ class Scenario(Spec):
     def _grid(self) -> Scenario:
         dt = 1.0 / self.simulation.control_rate
         steps = self.simulation.horizon / dt
-        if steps > MAX_STEPS:
-            raise ValueError(
-                f"simulation.horizon x simulation.control_rate must be at most {MAX_STEPS} control periods"
-                f" (got {self.simulation.horizon:g} s x {self.simulation.control_rate:g} Hz = {steps:.3g})"
-            )
+        check_steps(self.simulation.horizon, self.simulation.control_rate)
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ValueError(
                 "simulation.horizon must be a whole number of control periods"
