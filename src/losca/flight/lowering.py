@@ -9,7 +9,7 @@ task (:func:`uav_rows`), the run settings (:func:`run_rows`), the guidance — l
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -290,14 +290,14 @@ def _place_obstacle(scenario, batch: Batch, speed: float) -> Batch:
     at = getattr(obstacle, "at", None)
     if at is None:
         x0[0, s.x_o], x0[0, s.y_o], x0[0, s.psi_o] = obstacle.x, obstacle.y, obstacle.heading or 0.0
-        return Batch(**{**batch.__dict__, "x0": x0})
+        return replace(batch, x0=x0)
     from ..geometry import min_miss_heading
 
     # The UAV's unavoided state at the placement time, flown by the same kernel.
     dt = float(batch.run[0, K.RUN.dt])
     n = round(at.time / dt)
     nominal = guidance_rows(None, 1, switch=None, law=batch.law)
-    unavoided = Batch(**{**batch.__dict__, "law": nominal.law, "params": nominal.params, "switch": nominal.switch, "sensor": nominal.sensor, "n_steps": n})
+    unavoided = replace(batch, params=nominal.params, switch=nominal.switch, sensor=nominal.sensor, n_steps=n)
     at_t = tuple(fly(unavoided, threads=1).finals[0])
     v_r, _ = K.task_command(at_t, tuple(batch.uav[0]))
     heading = min_miss_heading(at.bearing, at.range, at_t[s.psi_r], v_r, speed) if at.heading == "min-miss" else at.heading
@@ -305,4 +305,4 @@ def _place_obstacle(scenario, batch: Batch, speed: float) -> Batch:
     x0[0, s.x_o] = at_t[s.x_r] + at.range * math.cos(at.bearing) - back * math.cos(heading)
     x0[0, s.y_o] = at_t[s.y_r] + at.range * math.sin(at.bearing) - back * math.sin(heading)
     x0[0, s.psi_o] = heading
-    return Batch(**{**batch.__dict__, "x0": x0})
+    return replace(batch, x0=x0)
