@@ -87,6 +87,8 @@ def test_registry_and_parsing():
         parse_law("paper:gamma=1")
     with pytest.raises(ScenarioError, match="unknown law 'pn'"):
         parse_law("pn")
+    with pytest.raises(ScenarioError, match="law parameter 'beta' is given twice"):
+        parse_law("biased:beta=0.5:beta=0.6")
 
 
 def test_biased_law_beats_the_paper_risk_ratio_fourfold():

@@ -326,8 +326,10 @@ def parse_law(text: str) -> LawChoice:
     for pair in pairs:
         if "=" not in pair:
             raise ScenarioError(f"law parameter {pair!r} must read key=value (in {text!r})")
-        key, value = pair.split("=", 1)
-        params[key.strip()] = value.strip()
+        key, value = (part.strip() for part in pair.split("=", 1))
+        if key in params:
+            raise ScenarioError(f"law parameter {key!r} is given twice (in {text!r})")
+        params[key] = value
     return make_law(name.strip(), **params)
 
 
