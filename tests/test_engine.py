@@ -115,3 +115,21 @@ def test_min_distance_is_not_above_the_samples(scenario1):
     result = simulate(scenario1, obstacle_speed=23.0)
     assert result.min_distance <= result.data["d"].min()
     assert result.min_distance > result.data["d"].min() - 0.3
+
+
+def test_the_bench_floor_flies_the_same_encounters_as_the_engine():
+    """The floor is a yardstick only if it flies what the engine flies: paper law, ideal bearing."""
+    from dataclasses import replace
+
+    from losca.bench import _stepping, floor_inputs, floor_loop
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.flight.engine import run_batch
+    from losca.seeds import generator
+
+    spec = load_campaign_spec("straight-line-v1")
+    batch = replace(_stepping(lower(spec, draw_encounters(spec, generator(0, 0), 0, 40), True)), n_steps=9000)
+    args = floor_inputs(batch)
+    steps = floor_loop(*args)
+    engine = run_batch(batch, 1)
+    assert steps == engine.steps.sum() == 40 * 9000
+    np.testing.assert_allclose(args[-1], engine.min_distance, rtol=0, atol=1e-6)

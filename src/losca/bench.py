@@ -1,7 +1,10 @@
 """``losca bench``: throughput of the engine on ``straight-line-v1`` (a benchmark, never a test).
 
 Encounter-steps are control holds integrated one by one: for the kernel figures, coasting and the early
-stop are off, so every encounter flies its full horizon step by step. Kernel figures are the best of
+stop are off, so every encounter flies its full horizon step by step. The floor (:func:`floor_loop`) is
+the minimal closed-loop step written as one plain loop, timed in the same run on the same encounters:
+the yardstick of the engine's per-core speed (``batch_to_floor_ratio``), with the full-featured step
+(``camera-good`` sensor, switch, law memory) against it too. Kernel figures are the best of
 three runs (the machine's other load only ever slows a run down).
 """
 
@@ -14,15 +17,20 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 from numba import njit
 
-from .core.engine import RUN, SUMMARY
+from .core.engine import OBSTACLE, RUN, SUMMARY, UAV
+from .core.geometry import HALF_PI, wrap_angle
+from .core.kinematics import half_angle_sin_cos
 from .core.laws import SIDE_FIXED, tangent_step
+from .core.sensors import SENSOR
 from .evaluation.campaign import plan_campaign, run_campaign
 from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
 from .flight.engine import Batch, available_threads, run_batch
 from .flight.laws import Law, law_names, make_law, register_law
 from .flight.reference import simulate_reference
+from .flight.sensors import sensor_profile
 from .flight.sim import fly_single
 from .seeds import generator
 
@@ -36,6 +44,57 @@ def _user_paper(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
     """The paper law written as a user would, registered from outside the package's laws."""
     k, tau = params
     return tangent_step(t, psi_r, bearing, stamp, valid, active, memory, k, 0.0, 0.0, 1.0, SIDE_FIXED, 1.0, tau)
+
+
+@njit(cache=True)
+def floor_loop(x0, v_r, v_o, k, turn_rate_max, acquire_range, dt, n_steps, min_distance):
+    """The floor: the minimal closed-loop step written as one plain loop — paper law on the exact
+    bearing once within the acquire range (latched), one exact arc per hold, a straight obstacle, the
+    chord minimum. Returns the steps flown; ``min_distance`` receives each encounter's minimum [m]."""
+    steps = 0
+    for j in range(x0.shape[0]):
+        xr, yr, psi, xo, yo = x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4]
+        c, s = math.cos(psi), math.sin(psi)
+        vox, voy = v_o[j] * math.cos(x0[j, 5]), v_o[j] * math.sin(x0[j, 5])
+        ax, ay = xo - xr, yo - yr
+        best = math.sqrt(ax * ax + ay * ay)
+        on = False
+        limit = acquire_range[j] * acquire_range[j]
+        for _ in range(n_steps):
+            if not on and ax * ax + ay * ay <= limit:
+                on = True
+            omega = 0.0
+            if on:
+                eta = wrap_angle(psi - math.atan2(ay, ax) + HALF_PI)
+                omega = min(max(-k * eta, -turn_rate_max), turn_rate_max)
+            sin_h, cos_h, sinc = half_angle_sin_cos(0.5 * omega * dt)
+            chord = v_r[j] * dt * sinc
+            xr += chord * (c * cos_h - s * sin_h)
+            yr += chord * (s * cos_h + c * sin_h)
+            cos_2h, sin_2h = 1.0 - 2.0 * sin_h * sin_h, 2.0 * sin_h * cos_h
+            c, s = c * cos_2h - s * sin_2h, s * cos_2h + c * sin_2h
+            psi = wrap_angle(psi + omega * dt)
+            xo += vox * dt
+            yo += voy * dt
+            bx, by = xo - xr, yo - yr
+            ex, ey = bx - ax, by - ay
+            ee = ex * ex + ey * ey
+            frac = min(1.0, max(0.0, -(ax * ex + ay * ey) / ee)) if ee > 0.0 else 0.0
+            cx, cy = ax + frac * ex, ay + frac * ey
+            best = min(best, math.sqrt(cx * cx + cy * cy))
+            ax, ay = bx, by
+            steps += 1
+        min_distance[j] = best
+    return steps
+
+
+def floor_inputs(batch: Batch) -> tuple:
+    """The floor's arguments for the encounters of ``batch`` (paper law, straight obstacle, ideal sensor)."""
+    return (
+        np.ascontiguousarray(batch.x0), batch.uav[:, UAV.speed].copy(), batch.obstacle[:, OBSTACLE.speed].copy(),
+        float(batch.params[0, 0]), float(batch.uav[0, UAV.turn_rate_max]), batch.sensor[:, SENSOR.acquire_range].copy(),
+        float(batch.run[0, RUN.dt]), int(batch.n_steps), np.empty(len(batch)),
+    )  # fmt: skip
 
 
 def _user_law():
@@ -70,10 +129,18 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     def rows(b: Batch, k: int) -> Batch:
         return b.rows(slice(0, k))
 
-    t_one, t_user, t_all = math.inf, math.inf, math.inf
-    for _ in range(REPEATS):  # best of REPEATS, the built-in and the user law alternating
+    featured = _stepping(lower(spec, draws, avoidance=True, sensor=sensor_profile("camera-good")))
+    run_batch(replace(featured.rows(slice(0, 2)), n_steps=50), 1)
+    floor_args = floor_inputs(rows(batch, n_batch))
+    floor_loop(*floor_inputs(replace(batch.rows(slice(0, 2)), n_steps=50)))
+    t_one, t_user, t_all, t_floor, t_featured = math.inf, math.inf, math.inf, math.inf, math.inf
+    for _ in range(REPEATS):  # best of REPEATS, the engine, the floor and the variants alternating
         one, elapsed = _timed(lambda: run_batch(rows(batch, n_batch), 1))
         t_one = min(t_one, elapsed)
+        floor_steps, elapsed = _timed(lambda: floor_loop(*floor_args))
+        t_floor = min(t_floor, elapsed)
+        featured_one, elapsed = _timed(lambda: run_batch(rows(featured, n_batch), 1))
+        t_featured = min(t_featured, elapsed)
         user_one, elapsed = _timed(lambda: run_batch(rows(user, n_batch), 1))
         t_user = min(t_user, elapsed)
         every, elapsed = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads()))
@@ -95,12 +162,18 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
 
     builtin_rate = float(one.steps.sum() / t_one)
     user_rate = float(user_one.steps.sum() / t_user)
+    floor_rate = float(floor_steps / t_floor)
+    featured_rate = float(featured_one.steps.sum() / t_featured)
     return {
         "spec": SPEC,
         "threads": available_threads(),
         "batch_steps_per_s_1core": builtin_rate,
         "batch_steps_per_s_all": float(every.steps.sum() / t_all),
         "parallel_speedup": float((every.steps.sum() / t_all) / builtin_rate),
+        "floor_steps_per_s": floor_rate,
+        "batch_to_floor_ratio": builtin_rate / floor_rate,
+        "full_featured_steps_per_s_1core": featured_rate,
+        "full_featured_to_floor_ratio": featured_rate / floor_rate,
         "user_law_steps_per_s_1core": user_rate,
         "user_law_cost_ratio": builtin_rate / user_rate,
         "single_run_steps_per_s": float(sum(singles) / t_single),
