@@ -59,7 +59,10 @@ def _ci(value, ci) -> str:
 def _reproduce(folder: Path, go):
     summary = _load(folder / "summary.json")
     figures, sections = [], []
-    rows = [[c["scenario"], "attacker" if c["obstacle_speed"] is None else c["obstacle_speed"], c["min_distance"], c["min_distance_without_avoidance"]] for c in summary["cases"]]
+    rows = [
+        [c["scenario"], "attacker" if c["obstacle_speed"] is None else c["obstacle_speed"], f"{c['min_distance']:.1f}", f"{c['min_distance_without_avoidance']:.1f}"]
+        for c in summary["cases"]
+    ]
     sections.append(("Minimum distances [m]", _table(["scenario", "V_o [m/s]", "with avoidance", "without"], rows, "cases")))
     claims = [[str(i), c["source"], c["statement"], c["measured"], c["verdict"]] for i, c in enumerate(summary["claims"], 1)]
     sections.append(("Claims table", _table(["#", "source", "claim", "measured", "verdict"], claims, "claims")))
