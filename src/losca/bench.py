@@ -92,7 +92,7 @@ def floor_inputs(batch: Batch) -> tuple:
     """The floor's arguments for the encounters of ``batch`` (paper law, straight obstacle, ideal sensor)."""
     return (
         np.ascontiguousarray(batch.x0), batch.uav[:, UAV.speed].copy(), batch.obstacle[:, OBSTACLE.speed].copy(),
-        float(batch.params[0, 0]), float(batch.uav[0, UAV.turn_rate_max]), batch.sensor[:, SENSOR.acquire_range].copy(),
+        float(batch.law.params["k"]), float(batch.uav[0, UAV.turn_rate_max]), batch.sensor[:, SENSOR.acquire_range].copy(),
         float(batch.run[0, RUN.dt]), int(batch.n_steps), np.empty(len(batch)),
     )  # fmt: skip
 

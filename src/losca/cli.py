@@ -79,18 +79,13 @@ def _print_mapping(title: str, mapping: dict, skip: tuple[str, ...] = ()) -> Non
 
 
 def _output_folder(out: Path, force: bool) -> Path:
-    """Check ``out`` before any work, writing nothing: not a file, not under a file, empty or new (or
-    ``--force``), and writable (or creatable)."""
-    import os
+    """Check ``out`` before any work, writing nothing: usable (:func:`~losca.jsonio.check_output_folder`),
+    and empty or new unless ``--force``."""
+    from .jsonio import check_output_folder
 
-    for parent in (out, *out.parents):
-        if parent.exists() and not parent.is_dir():
-            raise LoscaError(f"--out {out}: {parent} is a file, not a folder; choose another --out")
+    check_output_folder(out)
     if out.exists() and any(out.iterdir()) and not force:
         raise LoscaError(f"--out {out} is not empty; pass --force to write into it, or choose another --out")
-    existing = next(p for p in (out, *out.parents) if p.exists())
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise LoscaError(f"--out {out}: {existing} is not writable")
     return out
 
 
@@ -460,7 +455,12 @@ def envelope(
     data = {**env.to_dict(), "radius": radius, "law": chosen.label if chosen else "paper", "obstacle_speed_limit_at_radius": limits}
     from .report.plots import envelope_figure
 
-    figure = _written(lambda: (out.mkdir(parents=True, exist_ok=True), write_json(out / "envelope.json", data), envelope_figure(env, out / "envelope.png"))[2], out)
+    def write():
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "envelope.json", data)
+        return envelope_figure(env, out / "envelope.png")
+
+    figure = _written(write, out)
     if as_json:
         _print_json(data)
         return
@@ -613,7 +613,11 @@ def sixdof_campaign_command(
     folder = _output_folder(out or Path("losca-out") / f"sixdof-campaign-{campaign_spec.id}-{seed}", force)
     with _progress("sixdof-campaign", n, as_json) as advance:
         result = sixdof_campaign(campaign_spec, n, seed, workers, aircraft.value, progress=advance)
-    _written(lambda: (folder.mkdir(parents=True, exist_ok=True), write_json(folder / "summary.json", result)), folder)
+    def write():
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / "summary.json", result)
+
+    _written(write, folder)
     if as_json:
         _print_json(result)
         return

@@ -219,7 +219,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     SixDofResult
         The time series at the control rate and the minimum distance [m].
     """
-    if batch.law.info.full_info:
+    if batch.law.law.full_info:
         raise ParameterError(f"the 6-DOF run flies LOS-only laws only (got the full-info baseline {batch.law.name!r})")
     row = batch.rows(slice(0, 1))
     uav, obstacle, sw, sen = (tuple(getattr(row, g)[0]) for g in ("uav", "obstacle", "switch", "sensor"))
@@ -244,13 +244,13 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         t = i * dt
         x[s.x_r], x[s.y_r], x[s.psi_r], v_true = craft.state()
         d = math.hypot(x[s.x_o] - x[s.x_r], x[s.y_o] - x[s.y_r])
-        sensing, rng = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, *queues)
+        sensing, rng, bearing, stamp, _ = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, *queues)
         rng = np.uint64(rng)  # numba hands a uint64 back as a Python int
         state = tuple(x)
         rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
-        arguments = (row.law.key, t, state, v_r, v_o, sensing[6], sensing[7], on, memory, threat, params, sw, omega_max)
+        arguments = (row.law.key, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
         step = step or specialisation(guidance, row.law.key, *arguments)
         on, memory, threat, omega_ca = step(*arguments)
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)

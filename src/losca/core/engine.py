@@ -351,10 +351,9 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     i = 0
     while True:
         t = i * dt
-        sensing, rng = sense(
+        sensing, rng, bearing, stamp, idle = sense(
             t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, queue_t, queue_b, queue_s
         )
-        bearing, stamp = sensing[6], sensing[7]
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
         v_r, omega_tr = task_command(x, uav)
         v_o, omega_o = obstacle_command(x, obstacle, rate)
@@ -379,7 +378,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                     if schedule_t[k] > t:
                         next_change = schedule_t[k]
                         break
-            if sensing[0] == 0.0 and sensing[5] == 0:
+            if idle:
                 span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change))
         if span > 1:
             start = x

@@ -125,7 +125,8 @@ def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, uses_bearing, sen, ideal, state, 
     Returns
     -------
     tuple
-        (new state, layout :data:`SENSOR_MEMORY`; new noise-stream state).
+        (new state, layout :data:`SENSOR_MEMORY`; new noise-stream state; the delivered bearing [rad];
+        its capture time [s]; True while nothing is tracked or in flight, so that nothing can change).
     """
     tracked, gimbal, bad, next_frame, head, length, bearing, stamp = state
     depth = queue_t.shape[0]
@@ -152,4 +153,5 @@ def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, uses_bearing, sen, ideal, state, 
         bearing, stamp = queue_b[head], queue_s[head]
         head = (head + 1) % depth
         length -= 1
-    return (tracked, gimbal, bad, next_frame, head, length, bearing, stamp), rng
+    idle = tracked == 0.0 and length == 0
+    return (tracked, gimbal, bad, next_frame, head, length, bearing, stamp), rng, bearing, stamp, idle

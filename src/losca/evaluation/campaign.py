@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import LoscaError, ParameterError
 from ..extras import require
 from ..flight.engine import BatchSummary, available_threads, run_batch
-from ..jsonio import write_json
+from ..jsonio import check_output_folder, write_json
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
@@ -364,9 +364,7 @@ def _read_manifest(manifest_path: Path) -> dict:
 def _check_folder(plan: CampaignPlan, out: Path, resume: bool, force: bool) -> None:
     """Refuse an unusable ``out`` before anything is written (a resume must match, a new campaign needs an
     empty or new folder)."""
-    for parent in (out, *out.parents):
-        if parent.exists() and not parent.is_dir():
-            raise LoscaError(f"--out {out}: {parent} is a file, not a folder; choose another --out")
+    check_output_folder(out)
     manifest_path = out / "campaign.json"
     if resume:
         if not manifest_path.exists():
@@ -517,8 +515,6 @@ def run_campaign(
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise LoscaError(f"--out {out}: cannot create the folder ({exc.strerror or type(exc).__name__})") from None
-        if not os.access(out, os.W_OK):
-            raise LoscaError(f"--out {out}: the folder is not writable")
         with folder_lock(out):
             if not resume:
                 _start_folder(plan, out, force)

@@ -106,13 +106,13 @@ def compare_laws(
         risk = risk_estimate(s.counts, generator(seed, BOOTSTRAP_KEY, 3, k))
         summary = {
             **risk.to_dict(),
-            "full_info": law.info.full_info,
+            "full_info": law.law.full_info,
             "params": law.params,
             "time_in_avoidance_mean": s.time_in_avoidance / s.weight,
             "max_deviation_mean": s.max_deviation / s.weight,
             "extra_path_length_mean": s.extra_path / s.weight,
         }
-        out.append(LawResult(law.label, law.info.full_info, summary))
+        out.append(LawResult(law.label, law.law.full_info, summary))
     return out
 
 

@@ -258,10 +258,6 @@ class LawChoice:
         return self.law.name
 
     @property
-    def info(self) -> Law:
-        return self.law
-
-    @property
     def key(self) -> str:
         return self.law.key
 
