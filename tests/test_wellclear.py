@@ -1,0 +1,96 @@
+"""DO-365 well clear against NASA DAIDALUS v2.0.4's gold alerting outputs, row by row."""
+
+import json
+from importlib import resources
+
+import pytest
+
+from losca.cli import main
+from losca.core.separation import chord_inside, wcv_horizontal, wcv_vertical
+from losca.wellclear import WellClearError, alerting_rows, format_csv, load_configuration, load_scenario, parse_scenario
+from tests.paths import DATA
+
+DAA = DATA / "daidalus"
+TOLERANCE = 5e-7
+"""The gold files print at most 6 decimals."""
+
+
+def _fields(line):
+    return [f.strip() for f in line.split(",")]
+
+
+def _assert_rows_match(ours: str, gold: str, columns):
+    ours_lines, gold_lines = ours.splitlines(), gold.splitlines()
+    assert len(ours_lines) == len(gold_lines)
+    assert ours_lines[:2] == gold_lines[:2]
+    for a, b in zip(ours_lines[2:], gold_lines[2:]):
+        fa, fb = _fields(a), _fields(b)
+        for k in columns:
+            if fa[k] == fb[k]:
+                continue
+            assert fa[k] not in ("", "infty") and fb[k] not in ("", "infty"), (fa[0], k, fa[k], fb[k])
+            assert abs(float(fa[k]) - float(fb[k])) <= TOLERANCE, (fa[0], k, fa[k], fb[k])
+
+
+def test_every_column_of_the_no_sum_gold_file():
+    steps, _ = load_scenario(DAA / "H1.daa")
+    ours = format_csv(alerting_rows(steps, load_configuration("DO_365B_no_SUM")))
+    gold = (DAA / "DaidalusqAlerting-no_sum.csv").read_text()
+    _assert_rows_match(ours, gold, range(18))
+    levels = [int(_fields(line)[4]) for line in ours.splitlines()[2:]]
+    assert levels.count(2) == 30 and levels.count(3) == 64  # the gold file's counts
+
+
+def test_state_columns_of_the_sum_gold_file():
+    steps, _ = load_scenario(DAA / "H1_SUM.daa")
+    ours = format_csv(alerting_rows(steps, load_configuration("DO_365B_SUM"), ignore_sum=True))
+    _assert_rows_match(ours, (DAA / "DaidalusAlerting-sum.csv").read_text(), range(8, 18))
+
+
+def test_a_sum_configuration_is_refused_without_ignore_sum():
+    steps, _ = load_scenario(DAA / "H1_SUM.daa")
+    with pytest.raises(WellClearError, match="pass --ignore-sum"):
+        alerting_rows(steps, load_configuration("DO_365B_SUM"))
+
+
+def test_cli_csv_and_json(tmp_path, capsys):
+    conf = tmp_path / "DO_365B_no_SUM.conf"
+    conf.write_text(resources.files("losca.wellclear").joinpath("data", "DO_365B_no_SUM.conf").read_text())
+    assert main(["wellclear", str(DAA / "H1.daa"), "--config", str(conf), "--csv"]) == 0
+    csv_text = capsys.readouterr().out
+    _assert_rows_match(csv_text, (DAA / "DaidalusqAlerting-no_sum.csv").read_text(), range(18))
+    assert main(["wellclear", str(DAA / "H1.daa"), "--config", "DO_365B_no_SUM", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 230 and rows[0]["Time to Volume of Alert(1)"] == pytest.approx(165.268871, abs=TOLERANCE)
+    assert rows[0]["Projected TCOA"] is None and max(r["Alert Level"] for r in rows) == 3
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("NAME, lat, lon, alt, vx, vy, vz, time\n[none], [deg], [deg], [ft], [knot], [knot], [fpm], [s]\nA, 1, 2, x, 0, 0, 0, 0\n", "could not convert"),
+        ("NAME, lat, lon, vx, vy, vz, time\n[none], [deg], [deg], [knot], [knot], [fpm], [s]\n", "needs position columns"),
+        ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [parsec], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,0,0,0,0,0,0\n", r"unknown unit \[parsec\]"),
+    ],
+)
+def test_malformed_scenarios_name_the_problem(text, match):
+    with pytest.raises(WellClearError, match=match):
+        parse_scenario(text, "bad.daa")
+
+
+def test_cli_refuses_a_missing_file_in_one_line(tmp_path, capsys):
+    assert main(["wellclear", str(tmp_path / "none.daa"), "--csv"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "none.daa" in err and len(err.splitlines()) == 1
+
+
+def test_predicates_at_their_boundaries():
+    d, z = 2200 * 0.3048, 450 * 0.3048
+    assert wcv_horizontal(d, 0.0, 0.0, 0.0, d, 0.0) and not wcv_horizontal(d * 1.0001, 0.0, -100.0, 0.0, d, 0.0)
+    assert wcv_horizontal(d * 1.5, 0.0, -50.0, 0.0, d, 35.0)  # tau_mod = (D^2 - 2.25 D^2) / (-75 D) = 11.2 s <= 35 s
+    assert wcv_vertical(z, 5.0, z, 0.0) and not wcv_vertical(z * 1.01, -5.0, z, 0.0) and wcv_vertical(z * 1.5, -5.0, z, 45.0)  # t_coa = 41 s
+    # a chord passing 100 m from the axis at 10 m height enters a 152.4 m x 30.48 m cylinder, not a 90 m one
+    assert chord_inside(-500.0, 100.0, 1000.0, 0.0, 10.0, 0.0, 152.4, 30.48)
+    assert not chord_inside(-500.0, 100.0, 1000.0, 0.0, 10.0, 0.0, 90.0, 30.48)
+    # inside horizontally for s in [0.4, 0.6], vertically for s in [0.643, 0.786]: no entry
+    assert not chord_inside(-500.0, 0.0, 1000.0, 0.0, 100.0, -140.0, 100.0, 10.0)
