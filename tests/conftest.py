@@ -1,6 +1,12 @@
 import pytest
+from hypothesis import settings
 
 from losca import load_scenario
+
+settings.register_profile("losca", deadline=None)
+settings.load_profile("losca")
+"""Property tests have no per-example deadline: the first example of a kernel compiles it (seconds on a
+cold numba cache)."""
 
 
 @pytest.fixture(scope="session")

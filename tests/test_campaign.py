@@ -39,7 +39,9 @@ def _small(name="straight-line-v1", **changes):
 
 
 def test_builtin_specs_load():
-    assert builtin_campaign_ids() == ["manoeuvring-v1", "pursuer-v1", "straight-line-v1"]
+    assert builtin_campaign_ids() == [
+        "manoeuvring-v1", "mitll-fwme-v1", "mitll-fwse-v1", "mitll-rotorcraft-v1", "mitll-uncor-v1", "pursuer-v1", "straight-line-v1"
+    ]
     for sid in builtin_campaign_ids():
         assert load_campaign_spec(sid).id == sid
 
@@ -102,8 +104,9 @@ def _same_shards(a, b):
             assert x[k].tobytes() == y[k].tobytes(), k
 
 
-def test_one_worker_equals_two(tmp_path):
-    plan = plan_campaign(_small(), 700, 5)
+@pytest.mark.parametrize("name", ["straight-line-v1", "mitll-fwse-v1"])
+def test_one_worker_equals_two(tmp_path, name):
+    plan = plan_campaign(_small(name), 700, 5)
     r1 = run_campaign(plan, tmp_path / "w1", workers=1)
     run_campaign(plan, tmp_path / "w2", workers=2)
     assert (tmp_path / "w1" / "summary.json").read_bytes() == (tmp_path / "w2" / "summary.json").read_bytes()
@@ -111,9 +114,10 @@ def test_one_worker_equals_two(tmp_path):
     assert r1.summary["encounters"] == 700 and r1.computed_shards == 3
 
 
-def test_dask_local_cluster_equals_local(tmp_path):
+@pytest.mark.parametrize("name", ["straight-line-v1", "mitll-fwse-v1"])
+def test_dask_local_cluster_equals_local(tmp_path, name):
     pytest.importorskip("dask.distributed")
-    plan = plan_campaign(_small(), 700, 5)
+    plan = plan_campaign(_small(name), 700, 5)
     run_campaign(plan, tmp_path / "local", workers=1)
     run_campaign(plan, tmp_path / "dask", workers=2, dask="local")
     assert (tmp_path / "local" / "summary.json").read_bytes() == (tmp_path / "dask" / "summary.json").read_bytes()

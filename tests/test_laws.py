@@ -95,17 +95,23 @@ def test_time_switch():
 
 
 def test_detection_hysteresis_lives_in_the_sensor():
-    from losca.core.sensors import track
+    from losca.core.sensors import SENSOR, track
+    from losca.flight.sensors import SensorSpec, sensor_rows
 
-    omni = (0.0, 0.0, 0.0, math.pi, math.inf, math.pi, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
+    omni = tuple(sensor_rows(SensorSpec(), 500.0, 800.0))
     tracked, trace = 0.0, []
     for d in (900.0, 600.0, 500.0, 700.0, 800.0, 800.1, 700.0):
-        tracked, _ = track(tracked, 0.0, 0.3, d, omni)
+        tracked, _ = track(tracked, 0.0, 0.3, 0.0, d, omni)
         trace.append(tracked)
     assert trace == [0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0]
-    narrow = (0.0, 0.0, 0.0, 0.0, math.inf, 0.5, 0.0, 0.0, 0.0, 1.0, 500.0, 800.0)
-    assert track(0.0, 0.0, 0.6, 100.0, narrow)[0] == 0.0  # outside the field of regard
-    assert track(1.0, 0.0, 0.6, 100.0, narrow)[0] == 0.0  # leaves the field of view
+    narrow = tuple(sensor_rows(SensorSpec(half_fov_deg=math.degrees(0.5), pan_limit_deg=0.0, half_vfov_deg=20.0), 500.0, 800.0))
+    assert narrow[SENSOR.half_fov] == pytest.approx(0.5)
+    assert track(0.0, 0.0, 0.6, 0.0, 100.0, narrow)[0] == 0.0  # outside the field of regard
+    assert track(1.0, 0.0, 0.6, 0.0, 100.0, narrow)[0] == 0.0  # leaves the field of view
+    assert track(0.0, 0.0, 0.1, math.radians(19.0), 100.0, narrow)[0] == 1.0
+    assert track(0.0, 0.0, 0.1, math.radians(21.0), 100.0, narrow)[0] == 0.0  # above the vertical field of view
+    assert track(1.0, 0.0, 0.1, math.radians(-21.0), 100.0, narrow)[0] == 0.0  # leaves it below
+    assert track(0.0, 0.0, 0.1, math.radians(89.0), 100.0, omni)[0] == 1.0
 
 
 def test_detection_switch_follows_the_bearing_stream():

@@ -31,7 +31,8 @@ def test_weighted_estimates_by_hand():
     r = risk_estimate(_counts([1, 0, 1], [1, 1, 0], [2.0, 0.5, 3.0]), np.random.default_rng(0), 100)
     assert r.nmac_with == 5.0 and r.nmac_without == 2.5 and r.induced_nmac == 3.0
     assert r.risk_ratio == 2.0
-    assert r.p_nmac_with == pytest.approx(5.0 / 3)
+    assert r.p_nmac_with == pytest.approx(5.0 / 5.5) and r.p_nmac_without == pytest.approx(2.5 / 5.5)  # weighted means
+    assert r.effective_sample_size == pytest.approx(5.5**2 / (4.0 + 0.25 + 9.0))
 
 
 def test_bootstrap_interval_matches_the_enumerated_bootstrap():

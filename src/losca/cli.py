@@ -44,6 +44,11 @@ class Profile(str, Enum):
     camera_poor = "camera-poor"
 
 
+class Conditioning(str, Enum):
+    markov = "markov"
+    upstream = "upstream"
+
+
 class Aircraft(str, Enum):
     J3Cub = "J3Cub"
     c172p = "c172p"
@@ -402,6 +407,56 @@ def campaign(
     risk = result.summary["risk_ratio"]
     if fail_on_violation and (risk is None or risk > max_risk_ratio):
         raise typer.Exit(1)
+
+
+@app.command()
+def tracks(
+    model: str = typer.Argument(..., help="Bundled MIT LL model (fwse, fwme, rotorcraft, uncor) or a model file's path."),
+    n: int = typer.Option(1000, "--n", min=1, max=10**7, help="Tracks."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the tracks' SeedSequence."),
+    duration: int = typer.Option(60, "--duration", min=1, max=3600, help="Track length [s] (samples every second)."),
+    conditioning: Conditioning = typer.Option(Conditioning.markov, "--conditioning", help="markov (current bins) or upstream (initial bins, MIT LL since v1.4)."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/tracks-<model>-<seed>)."),
+    force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    as_json: bool = typer.Option(False, "--json", help="Print what was written as JSON."),
+) -> None:
+    """Sample tracks from an MIT LL encounter model into tracks.parquet (one row per track per second, SI)."""
+    from .extras import require
+    from .mitll import load_model
+    from .mitll.sampling import write_tracks
+
+    require("pyarrow", "track tables")
+    parsed = load_model(model)
+    folder = _output_folder(out or Path("losca-out") / f"tracks-{Path(model).stem}-{seed}", force)
+    with _progress("tracks", n, as_json) as advance:
+        meta = _written(lambda: write_tracks(parsed, n, seed, duration, folder, conditioning.value, progress=advance), folder)
+    if as_json:
+        _print_json(meta)
+    else:
+        console.print(f"{n} tracks of {duration} s from {parsed.name} ({conditioning.value}); wrote {folder / 'tracks.parquet'}, {folder / 'tracks.json'}")
+
+
+@app.command()
+def wellclear(
+    scenario: Path = typer.Argument(..., help="DAIDALUS scenario file (.daa or .xyz)."),
+    config: str = typer.Option("DO_365B_no_SUM", "--config", help="DAIDALUS configuration: DO_365B_no_SUM, DO_365B_SUM or a .conf path."),
+    csv: bool = typer.Option(False, "--csv", help="Print DAIDALUS's alerting CSV (the default output)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the same rows as JSON objects."),
+    ignore_sum: bool = typer.Option(False, "--ignore-sum", help="Evaluate _SUM detectors without their uncertainty volumes."),
+) -> None:
+    """DO-365 well clear and alert levels of a DAIDALUS scenario, as DAIDALUS's alerting CSV."""
+    from .wellclear import alerting_rows, format_csv, load_configuration, load_scenario, row_dict
+
+    if csv and as_json:
+        raise LoscaError("--csv and --json exclude each other: choose one output")
+    steps, overrides = load_scenario(scenario)
+    if overrides:
+        raise LoscaError(f"{scenario}: configuration overrides inside a scenario ({', '.join(sorted(overrides))}) are not read; put them in --config")
+    rows = alerting_rows(steps, load_configuration(config), ignore_sum=ignore_sum)
+    if as_json:
+        _print_json([row_dict(r) for r in rows])
+    else:
+        typer.echo(format_csv(rows), nl=False)
 
 
 @app.command()

@@ -244,7 +244,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         t = i * dt
         x[s.x_r], x[s.y_r], x[s.psi_r], v_true = craft.state()
         d = math.hypot(x[s.x_o] - x[s.x_r], x[s.y_o] - x[s.y_r])
-        sensing, rng, bearing, stamp, _ = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, *queues)
+        sensing, rng, bearing, stamp, _ = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, 0.0, uses_bearing, sen, ideal, sensing, rng, *queues)
         rng = np.uint64(rng)  # numba hands a uint64 back as a Python int
         state = tuple(x)
         rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])

@@ -21,6 +21,7 @@ from .kinematics import propagate_arc_dir
 from .laws import attacker_speed, attacker_turn_rate, saturate, tracking_speed, tracking_turn_rate
 from .layout import layout
 from .sensors import SENSOR, SENSOR_MEMORY, is_ideal, queue_depth, sense
+from .separation import chord_inside, wcv_horizontal, wcv_vertical
 from .switching import DETECTION, NEVER, SWITCH, THREAT_MEMORY, TIME, threat_test, update_switch
 
 STATE = layout("State", "x_r y_r psi_r x_o y_o psi_o x_vt y_vt psi_vt")
@@ -29,25 +30,31 @@ STATE = layout("State", "x_r y_r psi_r x_o y_o psi_o x_vt y_vt psi_vt")
 TASK_STRAIGHT = 0.0  # constant speed, constant turn rate (usually 0)
 TASK_VIRTUAL_TARGET = 1.0  # tracking laws (14), (15)
 
-UAV = layout("Uav", "task speed speed_min speed_max turn_rate_max turn_rate vt_speed vt_turn_rate eta_v eta_omega m vt_turn_rate_max")
+UAV = layout("Uav", "task speed speed_min speed_max turn_rate_max turn_rate vt_speed vt_turn_rate eta_v eta_omega m vt_turn_rate_max altitude")
 """task code; speed, speed_min, speed_max [m/s]; turn_rate_max b of Eq. (13) [rad/s]; turn_rate of the
 straight task [rad/s]; the virtual target's speed [m/s] and turn rate [rad/s]; eta_v, eta_omega, m and
-b_tr [rad/s] of Eqs. (14)-(15)."""
+b_tr [rad/s] of Eqs. (14)-(15); the (level) flight altitude [m]."""
 
 OBSTACLE_STATIC = 0.0
 OBSTACLE_STRAIGHT = 1.0
 OBSTACLE_TURN_SCHEDULE = 2.0  # piecewise-constant turn rate at constant speed
 OBSTACLE_ATTACKER = 3.0  # pursuit laws of Section 4.2
+OBSTACLE_TRACK = 4.0  # a sampled 3-D track: positions every track_dt, straight between samples
 
-OBSTACLE = layout("Obstacle", "kind speed speed_min speed_max turn_rate_max eta_v eta_omega")
+OBSTACLE = layout("Obstacle", "kind speed speed_min speed_max turn_rate_max eta_v eta_omega altitude track_dt")
 """kind code; speed (static/straight/schedule), speed_min, speed_max (attacker) [m/s]; the attacker's
-turn-rate bound [rad/s] and gains."""
+turn-rate bound [rad/s] and gains; the altitude of a level obstacle [m]; a track's sample period [s]."""
 
-RUN = layout("Run", "dt coast stop_range stop_after stop_distance path_x path_y path_ux path_uy path_radius")
+RUN = layout(
+    "Run",
+    "dt coast stop_range stop_after stop_distance path_x path_y path_ux path_uy path_radius"
+    " nmac_radius nmac_height wc_dthr wc_zthr wc_tthr wc_tcoa",
+)
 """control period [s]; coast (1: cover quiet stretches by one exact hold); early stop once the range
 opens beyond stop_range [m] from stop_after [s] on, or falls below stop_distance [m]; the nominal path
 of the cross-track deviation: a point of the line or the circle's centre [m], the line's unit
-direction, the circle's radius [m] (0: a line)."""
+direction, the circle's radius [m] (0: a line); the NMAC cylinder's radius and half height [m] (radius
+0: not evaluated); the well-clear thresholds DTHR, ZTHR [m], TTHR, TCOA [s] (DTHR 0: not evaluated)."""
 
 RECORD = layout(
     "Record",
@@ -57,10 +64,14 @@ RECORD_COLUMNS = tuple("lambda" if name == "lam" else name for name in RECORD._f
 """Columns of a recorded time series: states [m, rad], speeds [m/s], the LOS angle, eta [rad], the
 distance [m], the commands [rad/s], the switch, the delivered bearing [rad] and its capture time [s]."""
 
-SUMMARY = layout("Summary", "min_distance time_of_min_distance steps_on steps max_deviation path_length first_on holds extra_path")
-"""minimum distance [m] and its time [s]; control steps with avoidance on; steps flown (fewer after an
-early stop); maximum cross-track deviation [m]; path length [m]; first switch-on time [s] (inf: never);
-holds integrated one by one; path flown less the progress along a straight nominal path [m] (NaN: curved)."""
+SUMMARY = layout(
+    "Summary", "min_distance time_of_min_distance steps_on steps max_deviation path_length first_on holds extra_path nmac lowc vertical_separation"
+)
+"""minimum (horizontal) distance [m] and its time [s]; control steps with avoidance on; steps flown (fewer
+after an early stop); maximum cross-track deviation [m]; path length [m]; first switch-on time [s] (inf:
+never); holds integrated one by one; path flown less the progress along a straight nominal path [m]
+(NaN: curved); 1 if the NMAC cylinder was entered, 1 if well clear was lost (0 where not evaluated);
+the vertical separation at the minimum distance [m]."""
 
 U_VR = 0  # the commands tuple of `commands`: V_r, omega_tr, omega_ca, omega_r, V_o, omega_o
 U_OMEGA_TR = 1
@@ -194,6 +205,22 @@ def guidance(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw
     return guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
 
 
+@njit(cache=True, inline="always")
+def track_state(track, track_dt, t):
+    """A sampled track at time ``t`` [s]: (x, y, h [m], heading [rad], horizontal speed, vertical rate
+    [m/s]), exact for motion that is straight between samples (row k of ``track`` holds x, y, h at
+    k track_dt); the last segment continues beyond the end."""
+    k = min(max(int(math.floor(t / track_dt)), 0), track.shape[0] - 2)
+    ex = track[k + 1, 0] - track[k, 0]
+    ey = track[k + 1, 1] - track[k, 1]
+    ez = track[k + 1, 2] - track[k, 2]
+    f = (t - k * track_dt) / track_dt
+    return (
+        track[k, 0] + f * ex, track[k, 1] + f * ey, track[k, 2] + f * ez,
+        math.atan2(ey, ex), math.sqrt(ex * ex + ey * ey) / track_dt, ez / track_dt,
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def _entry_time(rx, ry, vx, vy, radius):
     """First s >= 0 with |r + v s| <= radius for linear relative motion (inf if never; 0 if inside)."""
@@ -277,7 +304,7 @@ def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
 
 
 @njit(cache=True)
-def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, n_steps, switch0, seed, record, summary, final):
+def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, n_steps, switch0, seed, record, summary, final):
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
 
     At each step t_i = i dt: the sensor delivers what it has, guidance updates the switch and the law
@@ -291,6 +318,12 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     deviation (linear along the chord) and the recorded rows are the same as step by step, up to
     rounding.
 
+    A tracked obstacle (OBSTACLE_TRACK) is placed on its sampled track at every step (exact: the track
+    is straight between samples, which fall on control steps); its altitude, like a level obstacle's,
+    enters the vertical separation, the NMAC and well-clear tests (each hold's relative chord, exact
+    for the cylinders; the TTHR/TCOA parts of well clear at the samples) and the sensor's vertical
+    field of view. The avoidance law sees the horizontal bearing only.
+
     Parameters
     ----------
     law : str
@@ -301,6 +334,10 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         Row groups, layouts :data:`RUN`, :data:`UAV`, :data:`OBSTACLE`, :data:`SWITCH`, :data:`SENSOR`.
     params, memory : tuple
         The law's parameters and initial memory.
+    schedule_t, schedule_w : ndarray (M,)
+        A turn schedule's times [s] and rates [rad/s] (NaN padded).
+    track : ndarray (K, 3)
+        A tracked obstacle's x, y, h [m] every OBSTACLE.track_dt from t = 0 (K >= 2; empty otherwise).
     seed : uint64
         Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
     record : ndarray (n_steps + 1, len(RECORD)) or (0, len(RECORD))
@@ -318,15 +355,26 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     uses_bearing = sw[SWITCH.mode] != NEVER
     kind = obstacle[OBSTACLE.kind]
     scheduled = kind == OBSTACLE_TURN_SCHEDULE
+    tracked = kind == OBSTACLE_TRACK
+    track_dt = obstacle[OBSTACLE.track_dt]
     may_coast = (
         run[RUN.coast] != 0.0
         and uav[UAV.task] != TASK_VIRTUAL_TARGET
         and (kind == OBSTACLE_STATIC or kind == OBSTACLE_STRAIGHT or scheduled)
     )
+    nmac_radius, nmac_height = run[RUN.nmac_radius], run[RUN.nmac_height]
+    dthr, zthr, tthr, tcoa = run[RUN.wc_dthr], run[RUN.wc_zthr], run[RUN.wc_tthr], run[RUN.wc_tcoa]
+    sampled_wcv = dthr > 0.0 and (tthr > 0.0 or tcoa > 0.0)
+    z_r = uav[UAV.altitude]
     path_x, path_y, path_ux, path_uy, path_radius = run[RUN.path_x], run[RUN.path_y], run[RUN.path_ux], run[RUN.path_uy], run[RUN.path_radius]
     stop_range, stop_after, stop_distance = run[RUN.stop_range], run[RUN.stop_after], run[RUN.stop_distance]
     s = STATE
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8])
+    z_o = obstacle[OBSTACLE.altitude]
+    vz_o = 0.0
+    if tracked:
+        px, py, z_o, heading, _, vz_o = track_state(track, track_dt, 0.0)
+        x = (x[0], x[1], x[2], px, py, heading, x[6], x[7], x[8])
     dirs = heading_directions(x)
     keep = record.shape[0] > 0
     on = switch0
@@ -336,6 +384,10 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     d = math.sqrt(ax * ax + ay * ay)
     min_d = d
     t_min = 0.0
+    dz = z_o - z_r
+    vertical_at_min = abs(dz)
+    nmac = False
+    lowc = False
     steps_on = 0
     first_on = math.inf
     max_dev = 0.0
@@ -352,11 +404,14 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     while True:
         t = i * dt
         sensing, rng, bearing, stamp, idle = sense(
-            t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, uses_bearing, sen, ideal, sensing, rng, queue_t, queue_b, queue_s
+            t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, dz, uses_bearing, sen, ideal, sensing, rng, queue_t, queue_b, queue_s
         )
         rate = scheduled_rate(t, schedule_t, schedule_w) if scheduled else 0.0
         v_r, omega_tr = task_command(x, uav)
         v_o, omega_o = obstacle_command(x, obstacle, rate)
+        if tracked:
+            _, _, _, _, v_o, vz_o = track_state(track, track_dt, t)
+            omega_o = 0.0
         on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
         dev = cross_track(x[s.x_r], x[s.y_r], path_x, path_y, path_ux, path_uy, path_radius)
@@ -389,7 +444,17 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                     _record_row(record, i + k, (i + k) * dt, mid, u, on, bearing, stamp)
         else:
             holds += 1
+        if sampled_wcv and not lowc:
+            vx = u[U_VR] * dirs[0] - v_o * dirs[2]
+            vy = u[U_VR] * dirs[1] - v_o * dirs[3]
+            lowc = wcv_horizontal(-ax, -ay, vx, vy, dthr, tthr) and wcv_vertical(-dz, -vz_o, zthr, tcoa)
         x, dirs = hold_step(x, dirs, u, uav, span * dt)
+        dz_next = dz
+        if tracked:
+            px, py, z_o, heading, _, _ = track_state(track, track_dt, (i + span) * dt)
+            x = (x[0], x[1], x[2], px, py, heading, x[6], x[7], x[8])
+            dirs = (dirs[0], dirs[1], math.cos(heading), math.sin(heading), dirs[4], dirs[5])
+            dz_next = z_o - z_r
         path += u[U_VR] * span * dt
         bx = x[s.x_o] - x[s.x_r]
         by = x[s.y_o] - x[s.y_r]
@@ -405,6 +470,11 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         if seg_d < min_d:
             min_d = seg_d
             t_min = t + frac * span * dt
+            vertical_at_min = abs(dz + frac * (dz_next - dz))
+        if nmac_radius > 0.0 and not nmac:
+            nmac = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, nmac_radius, nmac_height)
+        if dthr > 0.0 and not lowc:
+            lowc = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, dthr, zthr)
         d_next = math.sqrt(bx * bx + by * by)
         i += span
         if span == 1 and ((d_next > stop_range and d_next > d and t >= stop_after) or d_next < stop_distance):
@@ -427,6 +497,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         ax = bx
         ay = by
         d = d_next
+        dz = dz_next
     summary[SUMMARY.min_distance] = min_d
     summary[SUMMARY.time_of_min_distance] = t_min
     summary[SUMMARY.steps_on] = steps_on
@@ -435,6 +506,9 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     summary[SUMMARY.path_length] = path
     summary[SUMMARY.first_on] = first_on
     summary[SUMMARY.holds] = holds
+    summary[SUMMARY.nmac] = 1.0 if nmac else 0.0
+    summary[SUMMARY.lowc] = 1.0 if lowc else 0.0
+    summary[SUMMARY.vertical_separation] = vertical_at_min
     if path_radius == 0.0:
         summary[SUMMARY.extra_path] = path - ((x[s.x_r] - x0[s.x_r]) * path_ux + (x[s.y_r] - x0[s.y_r]) * path_uy)
     else:
@@ -447,12 +521,13 @@ _N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBST
 
 
 @njit(cache=True, parallel=True)
-def simulate_batch(law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, n_steps, switch0, seeds, records, summaries, finals):
+def simulate_batch(law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, n_steps, switch0, seeds, records, summaries, finals):
     """Fly every row with :func:`simulate_kernel`, in parallel over encounters: the one entry point.
 
     Every group argument is a 2-D array with one row per encounter (layouts as in
     :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
     ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first NaN time.
+    ``track`` is (N, K, 3): tracked obstacles' samples (K = 0 when no row is tracked).
     ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to.
     """
     literally(law)
@@ -461,5 +536,5 @@ def simulate_batch(law, x0, run, uav, obstacle, sw, sen, params, schedule_t, sch
         simulate_kernel(
             law, x0[j], to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE),
             to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j]), memory,
-            schedule_t[j], schedule_w[j], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
+            schedule_t[j], schedule_w[j], track[j], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
         )  # fmt: skip

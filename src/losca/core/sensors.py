@@ -18,11 +18,12 @@ from .layout import layout
 from .random import next_normal, next_uniform
 
 SENSOR = layout(
-    "Sensor", "noise bias focal_px pan_limit slew_rate half_fov frame_dt latency dropout burst acquire_range release_range"
+    "Sensor", "noise bias focal_px pan_limit slew_rate half_fov frame_dt latency dropout burst acquire_range release_range half_vfov"
 )
 """noise, bias [rad] (1 sigma, on the camera azimuth); focal_px (0: no quantisation); pan_limit [rad];
 slew_rate [rad/s]; half_fov [rad]; frame_dt [s] (0: every control step); latency [s]; dropout
-(stationary dropped fraction); burst (mean dropout burst [frames]); acquire_range, release_range [m]."""
+(stationary dropped fraction); burst (mean dropout burst [frames]); acquire_range, release_range [m]
+(slant range); half_vfov: half the vertical field of view about the horizon [rad] (pi/2: no limit)."""
 
 @njit(cache=True)
 def is_ideal(sen):
@@ -30,6 +31,7 @@ def is_ideal(sen):
     return (
         sen[SENSOR.noise] == 0.0 and sen[SENSOR.bias] == 0.0 and sen[SENSOR.focal_px] == 0.0 and sen[SENSOR.frame_dt] == 0.0
         and sen[SENSOR.latency] == 0.0 and sen[SENSOR.dropout] == 0.0 and sen[SENSOR.half_fov] >= math.pi
+        and sen[SENSOR.half_vfov] >= 0.5 * math.pi
     )  # fmt: skip
 
 
@@ -49,20 +51,23 @@ def bearing_from_pixel(u, gimbal_pan, psi_r, focal_px):
 
 
 @njit(cache=True)
-def track(tracked, gimbal, azimuth_body, d, sen):
+def track(tracked, gimbal, azimuth_body, elevation, d, sen):
     """Detection with range hysteresis and field of view: returns (tracked, gimbal pan).
 
     Untracked, the camera acquires a target within the acquire range SENSOR.acquire_range and within its field of
-    regard (pan limit plus half field of view), pointing the gimbal at it; tracked, it loses the target
-    beyond the release range SENSOR.release_range or out of the camera's field of view.
+    regard (pan limit plus half field of view, and the vertical field of view), pointing the gimbal at it;
+    tracked, it loses the target beyond the release range SENSOR.release_range or out of the camera's
+    field of view. ``d`` is the slant range [m], ``elevation`` the target's angle above the horizon [rad]
+    (the gimbal pans only; the camera looks along the horizon of the level UAV).
     """
     pan = sen[SENSOR.pan_limit]
     half = sen[SENSOR.half_fov]
+    seen = abs(elevation) <= sen[SENSOR.half_vfov]
     if tracked == 0.0:
-        if d <= sen[SENSOR.acquire_range] and abs(azimuth_body) <= pan + half:
+        if d <= sen[SENSOR.acquire_range] and abs(azimuth_body) <= pan + half and seen:
             return 1.0, saturate(azimuth_body, -pan, pan)
         return 0.0, gimbal
-    if d > sen[SENSOR.release_range] or abs(wrap_angle(azimuth_body - gimbal)) > half:
+    if d > sen[SENSOR.release_range] or abs(wrap_angle(azimuth_body - gimbal)) > half or not seen:
         return 0.0, gimbal
     return 1.0, gimbal
 
@@ -116,11 +121,12 @@ delivered bearing [rad], its capture time [s] (-inf: none yet); the noise stream
 
 
 @njit(cache=True, inline="always")
-def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, uses_bearing, sen, ideal, state, rng, queue_t, queue_b, queue_s):
+def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, dz, uses_bearing, sen, ideal, state, rng, queue_t, queue_b, queue_s):
     """One control step of the sensor: detect, slew, capture a frame, deliver what the latency releases.
 
-    The true range ``d`` only decides whether a bearing exists (acquire/release ranges); it never
-    leaves this function. ``queue_*`` (length :func:`queue_depth`) hold captured bearings in flight.
+    The true horizontal range ``d`` and height difference ``dz`` (target minus UAV) [m] only decide
+    whether a bearing exists (slant acquire/release ranges, vertical field of view); they never leave
+    this function; the bearing is the horizontal LOS angle. ``queue_*`` (length :func:`queue_depth`) hold captured bearings in flight.
 
     Returns
     -------
@@ -130,10 +136,12 @@ def sense(t, dt, x_r, y_r, psi_r, x_o, y_o, d, uses_bearing, sen, ideal, state, 
     """
     tracked, gimbal, bad, next_frame, head, length, bearing, stamp = state
     depth = queue_t.shape[0]
-    if uses_bearing and (tracked != 0.0 or d <= sen[SENSOR.acquire_range]):
+    slant = d if dz == 0.0 else math.sqrt(d * d + dz * dz)
+    if uses_bearing and (tracked != 0.0 or slant <= sen[SENSOR.acquire_range]):
         lam = los_angle(x_r, y_r, x_o, y_o)
         azimuth = wrap_angle(lam - psi_r)
-        tracked, gimbal = track(tracked, gimbal, azimuth, d, sen)
+        elevation = 0.0 if dz == 0.0 else math.atan2(dz, d)
+        tracked, gimbal = track(tracked, gimbal, azimuth, elevation, slant, sen)
         if tracked != 0.0:
             if ideal:
                 bearing, stamp = lam, t

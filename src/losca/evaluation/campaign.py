@@ -26,7 +26,7 @@ from ..jsonio import check_output_folder, write_json
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
-from .metrics import ContributionCounts, risk_estimate
+from .metrics import ContributionCounts, add_binned, risk_estimate
 
 __all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
 
@@ -66,7 +66,7 @@ class CampaignPlan:
         return ((j, j * size, min(size, self.n - j * size)) for j in range((self.n + size - 1) // size))
 
     def manifest(self) -> dict:
-        return {
+        manifest = {
             "format": SHARD_FORMAT,
             "losca": __version__,
             "spec": self.spec.model_dump(mode="json"),
@@ -74,6 +74,9 @@ class CampaignPlan:
             "seed": self.seed,
             "shard_size": self.shard_size,
         }
+        if self.spec.from_model:
+            manifest["model_sha256"] = self.spec.encounter_model.sha256
+        return manifest
 
     @property
     def fingerprint(self) -> str:
@@ -148,6 +151,10 @@ def compute_shard(
         columns[f"max_deviation_{arm}"] = result.max_deviation
         columns[f"path_length_{arm}"] = result.path_length
         columns[f"duration_{arm}"] = result.duration
+        if spec.from_model:
+            columns[f"nmac_{arm}"] = result.nmac
+            columns[f"lowc_{arm}"] = result.lowc
+            columns[f"vertical_separation_{arm}"] = result.vertical_separation
         if avoidance:
             columns["time_in_avoidance"] = result.time_in_avoidance
             columns["first_detection"] = result.first_detection
@@ -237,22 +244,16 @@ class _Accumulator:
         self.histograms = {arm: np.zeros(len(MIN_DISTANCE_EDGES)) for arm in ARMS}
 
     def add(self, c: dict) -> None:
-        nmac = self.plan.spec.nmac_distance
         w = c["weight"]
-        nmac_with = c["min_distance_with"] < nmac
-        nmac_without = c["min_distance_without"] < nmac
-        self.overall.add(nmac_with, nmac_without, w)
+        if self.plan.spec.from_model:
+            flags = (c["nmac_with"], c["nmac_without"], c["lowc_with"], c["lowc_without"])
+        else:
+            nmac = self.plan.spec.nmac_distance
+            flags = (c["min_distance_with"] < nmac, c["min_distance_without"] < nmac, None, None)
+        self.overall.add(flags[0], flags[1], w, flags[2], flags[3])
         bins = self.plan.spec.bins
-        for counts, edges, values in (
-            (self.by_speed, bins.obstacle_speed, c["obstacle_speed"]),
-            (self.by_range, bins.detection_range, c["detection_range"]),
-        ):
-            which = np.digitize(values, edges) - 1
-            which[values == edges[-1]] = len(edges) - 2
-            for k, group in enumerate(counts):
-                mask = which == k
-                if mask.any():
-                    group.add(nmac_with[mask], nmac_without[mask], w[mask])
+        add_binned(self.by_speed, bins.obstacle_speed, c["obstacle_speed"], w, flags)
+        add_binned(self.by_range, bins.detection_range, c["detection_range"], w, flags)
         for arm in ARMS:
             slot = np.clip(np.searchsorted(MIN_DISTANCE_EDGES, c[f"min_distance_{arm}"], side="right") - 1, 0, None)
             self.histograms[arm] += np.bincount(slot, weights=w, minlength=len(MIN_DISTANCE_EDGES))
@@ -278,6 +279,19 @@ def _bin_rows(groups, edges, seed: int, key: int) -> list[dict]:
         r = risk_estimate(group, _bootstrap_rng(seed, key, k))
         rows.append({"low": lo, "high": hi, **r.to_dict()})
     return rows
+
+
+def _separation(spec: CampaignSpec) -> dict:
+    """The separation definitions a summary's numbers count."""
+    if not spec.from_model:
+        return {"nmac_distance": spec.nmac_distance}
+    e = spec.encounter
+    dthr, zthr, tthr, tcoa = e.well_clear.thresholds()
+    return {
+        "nmac_volume": {"horizontal": e.nmac.horizontal, "vertical": e.nmac.vertical},
+        "well_clear": {"configuration": e.well_clear.configuration, "alerter": e.well_clear.alerter, "dthr": dthr, "zthr": zthr, "tthr": tthr, "tcoa": tcoa},
+        "weighted": True,
+    }
 
 
 def summarise(plan: CampaignPlan, shard_columns) -> dict:
@@ -306,7 +320,7 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
         "seed": plan.seed,
         "shard_size": plan.shard_size,
         "fingerprint": plan.fingerprint,
-        "nmac_distance": spec.nmac_distance,
+        **_separation(spec),
         **risk.to_dict(),
         "min_distance_quantiles_with": acc.quantiles("with"),
         "min_distance_quantiles_without": acc.quantiles("without"),
@@ -590,6 +604,15 @@ def _fmt(value, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _lowc_rows(s: dict) -> list[str]:
+    return [
+        f"| P(LoWC \\| avoidance) | {_fmt(s['p_lowc_with'])} [{_fmt(s['p_lowc_with_ci'][0])}, {_fmt(s['p_lowc_with_ci'][1])}] |",
+        f"| P(LoWC \\| none) | {_fmt(s['p_lowc_without'])} [{_fmt(s['p_lowc_without_ci'][0])}, {_fmt(s['p_lowc_without_ci'][1])}] |",
+        f"| LoWC risk ratio | {_fmt(s['lowc_risk_ratio'])} [{_fmt(s['lowc_risk_ratio_ci'][0])}, {_fmt(s['lowc_risk_ratio_ci'][1])}] |",
+        f"| induced LoWCs | {_fmt(s['induced_lowc'])} [{_fmt(s['induced_lowc_ci'][0])}, {_fmt(s['induced_lowc_ci'][1])}] |",
+    ]
+
+
 def report_markdown(summary: dict) -> str:
     """The campaign's tables: overall, by obstacle speed, by detection range."""
     s = summary
@@ -602,11 +625,15 @@ def report_markdown(summary: dict) -> str:
         f"| P(NMAC \\| none) | {_fmt(s['p_nmac_without'])} [{_fmt(s['p_nmac_without_ci'][0])}, {_fmt(s['p_nmac_without_ci'][1])}] |",
         f"| risk ratio | {_fmt(s['risk_ratio'])} [{_fmt(s['risk_ratio_ci'][0])}, {_fmt(s['risk_ratio_ci'][1])}] |",
         f"| induced NMACs | {_fmt(s['induced_nmac'])} [{_fmt(s['induced_nmac_ci'][0])}, {_fmt(s['induced_nmac_ci'][1])}] |",
+        *(_lowc_rows(s) if "lowc_risk_ratio" in s else []),
+        f"| effective sample size | {_fmt(s['effective_sample_size'], 6)} |",
         f"| mean time in avoidance [s] | {_fmt(s['time_in_avoidance_mean'])} |",
         f"| mean / max cross-track deviation [m] | {_fmt(s['max_deviation_mean'])} / {_fmt(s['max_deviation_max'])} |",
         f"| mean extra path length [m] | {_fmt(s['extra_path_length_mean'])} |",
         "",
     ]
+    if s.get("weighted"):
+        lines += ["NMAC and LoWC counts are importance-weighted sums; probabilities are weighted means.", ""]
     for key, title, unit in (("by_obstacle_speed", "obstacle speed", "m/s"), ("by_detection_range", "detection range", "m")):
         lines += [
             f"## By {title}",

@@ -16,7 +16,7 @@ from ..flight.laws import LawChoice
 from ..flight.sensors import SensorSpec
 from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, draw_encounters, lower
-from .metrics import ContributionCounts, risk_estimate
+from .metrics import ContributionCounts, add_binned, risk_estimate
 
 __all__ = ["LawResult", "compare_laws"]
 
@@ -24,6 +24,7 @@ __all__ = ["LawResult", "compare_laws"]
 @dataclass
 class _Sums:
     counts: ContributionCounts = field(default_factory=ContributionCounts)
+    by_speed: list = field(default_factory=list)
     time_in_avoidance: float = 0.0
     max_deviation: float = 0.0
     extra_path: float = 0.0
@@ -78,7 +79,7 @@ def compare_laws(
     """
     if n < 1:
         raise ParameterError(f"n must be an integer >= 1 (got {n})")
-    sums = {law.label: _Sums() for law in laws}
+    sums = {law.label: _Sums(by_speed=[ContributionCounts() for _ in spec.bins.obstacle_speed[:-1]]) for law in laws}
     if len(sums) != len(laws):
         raise ParameterError("laws names the same law twice (with the same parameters)")
     size = spec.shard_size
@@ -87,12 +88,14 @@ def compare_laws(
         count = min(size, n - j * size)
         rng = generator(seed, j)
         draws = draw_encounters(spec, rng, j * size, count)
-        without = run_batch(lower(spec, draws, False), threads).min_distance < spec.nmac_distance
+        unavoided = run_batch(lower(spec, draws, False), threads)
         for law in laws:
             result = run_batch(lower(spec, draws, True, law, sensor), threads)
             s = sums[law.label]
             w = draws.weight
-            s.counts.add(result.min_distance < spec.nmac_distance, without, w)
+            flags = (spec.nmac(result), spec.nmac(unavoided), spec.lowc(result), spec.lowc(unavoided))
+            s.counts.add(flags[0], flags[1], w, flags[2], flags[3])
+            add_binned(s.by_speed, spec.bins.obstacle_speed, draws.obstacle_speed, w, flags)
             s.time_in_avoidance += float(w @ result.time_in_avoidance)
             s.max_deviation += float(w @ result.max_deviation)
             s.extra_path += float(w @ result.extra_path_length)
@@ -111,6 +114,10 @@ def compare_laws(
             "time_in_avoidance_mean": s.time_in_avoidance / s.weight,
             "max_deviation_mean": s.max_deviation / s.weight,
             "extra_path_length_mean": s.extra_path / s.weight,
+            "by_obstacle_speed": [
+                {"low": lo, "high": hi, **risk_estimate(group, generator(seed, BOOTSTRAP_KEY, 4, k, b)).to_dict()}
+                for b, (group, lo, hi) in enumerate(zip(s.by_speed, spec.bins.obstacle_speed, spec.bins.obstacle_speed[1:]))
+            ],
         }
         out.append(LawResult(law.label, law.law.full_info, summary))
     return out
@@ -120,16 +127,22 @@ def compare_markdown(spec: CampaignSpec, sensor_name: str, n: int, seed: int, re
     def f(v, digits=4):
         return "n/a" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{digits}g}"
 
+    well_clear = spec.from_model
+    lowc_head = " LoWC risk ratio | 95% CI | induced LoWCs |" if well_clear else ""
     lines = [
         f"# {spec.id}, sensor {sensor_name}, {n} paired encounters, seed {seed}",
         "",
-        "| law | kind | risk ratio | 95% CI | induced NMACs | mean time in avoidance [s] | mean max deviation [m] | mean extra path [m] |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| law | kind | risk ratio | 95% CI | induced NMACs |{lowc_head} mean time in avoidance [s] | mean max deviation [m] | mean extra path [m] |",
+        "|---|---|---|---|---|" + ("---|---|---|" if well_clear else "") + "---|---|---|",
     ]
     for r in results:
         s = r.summary
+        lowc = f" {f(s['lowc_risk_ratio'])} | [{f(s['lowc_risk_ratio_ci'][0])}, {f(s['lowc_risk_ratio_ci'][1])}] | {f(s['induced_lowc'])} |" if well_clear else ""
         lines.append(
             f"| {r.law} | {'full-info' if r.full_info else 'LOS-only'} | {f(s['risk_ratio'])} | [{f(s['risk_ratio_ci'][0])}, {f(s['risk_ratio_ci'][1])}] "
-            f"| {f(s['induced_nmac'])} | {f(s['time_in_avoidance_mean'])} | {f(s['max_deviation_mean'])} | {f(s['extra_path_length_mean'])} |"
+            f"| {f(s['induced_nmac'])} |{lowc} {f(s['time_in_avoidance_mean'])} | {f(s['max_deviation_mean'])} | {f(s['extra_path_length_mean'])} |"
         )
+    if results and well_clear:
+        ess = results[0].summary["effective_sample_size"]
+        lines += ["", f"Importance-weighted encounters: effective sample size {ess:.0f} of {n}."]
     return "\n".join(lines)

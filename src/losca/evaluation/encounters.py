@@ -6,18 +6,20 @@ velocity), obstacle speed, obstacle heading relative to the UAV's heading at CPA
 range. The obstacle's initial state is that geometry extrapolated back to t = 0; a manoeuvring obstacle
 then follows its drawn turn schedule, a pursuer its pursuit laws, so their realised unavoided miss differs
 from the drawn one (both are recorded).
+
+A spec whose ``[encounter]`` names a ``model`` draws MIT LL encounter-model intruders instead
+(:mod:`losca.evaluation.model_encounters`): 3-D sampled tracks, importance weights, NMAC and
+loss-of-well-clear metrics.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import numpy as np
-from pydantic import Field, model_validator
-from scipy.stats import truncnorm
+from pydantic import Discriminator, Field, Tag, model_validator
 
 from .. import defaults as D
 from ..core import engine as K
@@ -37,77 +39,18 @@ from ..spec import (
     MAX_SPEED,
     Distance,
     Gain,
-    Positive,
     Spec,
     Speed,
     TurnRateBound,
     check_steps,
     validate,
 )
+from .distributions import Distribution
+from .model_encounters import ModelEncounterSpec, draw_model_encounters, model_file
 
 __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
 
 
-class Constant(Spec):
-    """Every encounter the same ``value``."""
-
-    kind: Literal["constant"]
-    value: float
-
-    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return np.full(n, self.value)
-
-    def bounds(self) -> tuple[float, float]:
-        return self.value, self.value
-
-
-class Uniform(Spec):
-    """Uniform on [``low``, ``high``]."""
-
-    kind: Literal["uniform"]
-    low: float
-    high: float
-
-    @model_validator(mode="after")
-    def _order(self) -> Uniform:
-        if self.low > self.high:
-            raise ValueError(f"uniform distribution needs low <= high (got {self.low:g} > {self.high:g})")
-        return self
-
-    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.uniform(self.low, self.high, n)
-
-    def bounds(self) -> tuple[float, float]:
-        return self.low, self.high
-
-
-class Normal(Spec):
-    """Normal distribution truncated to [low, high]."""
-
-    kind: Literal["normal"]
-    mean: float
-    std: Positive
-    low: float = -math.inf
-    high: float = math.inf
-    model_config = Spec.model_config | {"allow_inf_nan": True}
-
-    @model_validator(mode="after")
-    def _order(self) -> Normal:
-        if any(math.isnan(v) for v in (self.mean, self.std, self.low, self.high)) or not math.isfinite(self.mean):
-            raise ValueError("normal distribution parameters must be numbers (mean finite)")
-        if self.low >= self.high:
-            raise ValueError(f"normal distribution needs low < high (got {self.low:g} >= {self.high:g})")
-        return self
-
-    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
-        return truncnorm.rvs(a, b, loc=self.mean, scale=self.std, size=n, random_state=rng)
-
-    def bounds(self) -> tuple[float, float]:
-        return self.low, self.high
-
-
-Distribution = Annotated[Union[Constant, Uniform, Normal], Field(discriminator="kind")]
 
 
 class EncounterSpec(Spec):
@@ -202,6 +145,17 @@ class Bins(Spec):
         return self
 
 
+def _encounter_kind(value) -> str:
+    if isinstance(value, dict):
+        return "model" if "model" in value else "cpa"
+    return "model" if isinstance(value, ModelEncounterSpec) else "cpa"
+
+
+Encounters = Annotated[
+    Union[Annotated[EncounterSpec, Tag("cpa")], Annotated[ModelEncounterSpec, Tag("model")]], Discriminator(_encounter_kind)
+]
+
+
 class CampaignSpec(Spec):
     """A campaign: the UAV and its law, the encounter distributions, the obstacle behaviour.
 
@@ -221,10 +175,11 @@ class CampaignSpec(Spec):
         The UAV and its task.
     avoidance : CampaignAvoidance
         Law, params, sensor, coast time, threat rate, latching, release factor.
-    encounter : EncounterSpec
-        Distributions of the unavoided CPA geometry and the detection range.
-    obstacle : StraightBehaviour or RandomTurnsBehaviour or PursuerBehaviour
-        What the obstacle does.
+    encounter : EncounterSpec or ModelEncounterSpec
+        Distributions of the unavoided CPA geometry and the detection range, or an MIT LL encounter
+        model with its pairing (a ``model`` key).
+    obstacle : StraightBehaviour or RandomTurnsBehaviour or PursuerBehaviour or None
+        What the obstacle does (not for an encounter model: its intruder flies its sampled track).
     bins : Bins
         Bin edges of the by-speed [m/s] and by-range [m] tables.
     """
@@ -237,19 +192,53 @@ class CampaignSpec(Spec):
     simulation: CampaignSimulation
     uav: UavSpec
     avoidance: CampaignAvoidance
-    encounter: EncounterSpec
-    obstacle: Behaviour
+    encounter: Encounters
+    obstacle: Behaviour | None = None
     bins: Bins = Bins()
 
     @model_validator(mode="after")
     def _horizon(self) -> CampaignSpec:
-        high = self.encounter.time_to_cpa.bounds()[1]
-        if high > self.simulation.horizon:
-            raise ValueError(
-                f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {self.simulation.horizon:g})"
-            )
-        check_steps(self.simulation.horizon, self.simulation.control_rate)
+        horizon = self.simulation.horizon
+        if self.from_model:
+            if self.obstacle is not None:
+                raise ValueError("obstacle: the intruder of an encounter-model spec flies its sampled track; remove [obstacle]")
+            if horizon != round(horizon) or horizon > 3600:
+                raise ValueError(f"simulation.horizon of an encounter-model spec must be whole seconds, at most 3600 (got {horizon:g})")
+            if not (self.simulation.control_rate * 1.0).is_integer():
+                raise ValueError(
+                    f"simulation.control_rate of an encounter-model spec must be a whole number of Hz, so that the 1 s track samples"
+                    f" fall on control steps (got {self.simulation.control_rate:g})"
+                )
+            high = self.encounter.time_to_cpa
+            if high >= horizon:
+                raise ValueError(f"encounter.time_to_cpa must be below simulation.horizon (got {high:g} >= {horizon:g})")
+        else:
+            if self.obstacle is None:
+                raise ValueError("obstacle: missing ([obstacle] with kind straight, random-turns or pursuer)")
+            high = self.encounter.time_to_cpa.bounds()[1]
+            if high > horizon:
+                raise ValueError(f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {horizon:g})")
+        check_steps(horizon, self.simulation.control_rate)
         return self
+
+    def nmac(self, result) -> np.ndarray:
+        """NMAC of each flown encounter (a :class:`~losca.flight.engine.BatchSummary`): the kernel's
+        cylinder test for encounter models, the minimum distance below ``nmac_distance`` otherwise."""
+        return result.nmac if self.from_model else result.min_distance < self.nmac_distance
+
+    def lowc(self, result) -> np.ndarray | None:
+        """Loss of well clear of each flown encounter (None where the spec does not evaluate it)."""
+        return result.lowc if self.from_model else None
+
+    @property
+    def encounter_model(self):
+        """The parsed MIT LL model of an encounter-model spec (:class:`losca.mitll.EncounterModel`)."""
+        return model_file(self.encounter.model)
+
+    @property
+    def from_model(self) -> bool:
+        """Whether the encounters come from an MIT LL encounter model (weighted, 3-D, with well clear)."""
+        return isinstance(self.encounter, ModelEncounterSpec)
 
     @property
     def n_steps(self) -> int:
@@ -306,6 +295,11 @@ class EncounterDraws:
         Turn schedules [s], [rad/s], NaN padded.
     seeds : ndarray of uint64
         Each encounter's sensor stream.
+    track : ndarray (n, K, 3), optional
+        Encounter-model intruders' sampled tracks [m], 1 s apart from t = 0.
+    extra : dict, optional
+        Further per-encounter columns (encounter models: ``ownship_altitude`` [m], ``vertical_miss``
+        (intruder minus UAV at t_CPA) [m], ``intruder_vertical_rate`` [m/s]).
     """
 
     index: np.ndarray
@@ -318,11 +312,13 @@ class EncounterDraws:
     schedule_t: np.ndarray  # (n, M), NaN padded
     schedule_w: np.ndarray
     seeds: np.ndarray  # (n,) uint64
+    track: np.ndarray | None = None
+    extra: dict | None = None
 
     COLUMNS = ("index", "time_to_cpa", "miss_distance", "relative_heading", "obstacle_speed", "detection_range", "weight")
 
     def columns(self) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name) for name in self.COLUMNS}
+        return {**{name: getattr(self, name) for name in self.COLUMNS}, **(self.extra or {})}
 
 
 def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
@@ -343,6 +339,8 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
     -------
     EncounterDraws
     """
+    if spec.from_model:
+        return _draw_from_model(spec, rng, first_index, n)
     e = spec.encounter
     tcpa = e.time_to_cpa.draw(rng, n)
     miss = e.miss_distance.draw(rng, n)
@@ -371,6 +369,24 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
         schedule_t=schedule_t,
         schedule_w=schedule_w,
         seeds=rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64),
+    )
+
+
+def _draw_from_model(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
+    drawn = draw_model_encounters(spec, rng, n, lambda times: nominal_states(spec, times))
+    return EncounterDraws(
+        index=np.arange(first_index, first_index + n, dtype=np.int64),
+        time_to_cpa=np.full(n, spec.encounter.time_to_cpa),
+        miss_distance=drawn["miss_distance"],
+        relative_heading=drawn["relative_heading"],
+        obstacle_speed=drawn["obstacle_speed"],
+        detection_range=drawn["detection_range"],
+        weight=drawn["weight"],
+        schedule_t=np.zeros((n, 0)),
+        schedule_w=np.zeros((n, 0)),
+        seeds=rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64),
+        track=drawn["track"],
+        extra={name: drawn[name] for name in ("ownship_altitude", "vertical_miss", "intruder_vertical_rate")},
     )
 
 
@@ -434,6 +450,8 @@ def lower(
         avo, n, switch=switch if avoidance else None, acquire_range=draws.detection_range,
         release_range=draws.detection_range * avo.release_factor, law=law if avoidance else None, sensor=sensor,
     )  # fmt: skip
+    if spec.from_model:
+        return _lower_model(spec, draws, uav, state, path, guidance)
     behaviour = spec.obstacle
     if behaviour.kind == "pursuer":
         obstacle = obstacle_rows(
@@ -468,3 +486,29 @@ def lower(
         guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
         draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds,
     )
+
+
+def _lower_model(spec: CampaignSpec, draws: EncounterDraws, uav: np.ndarray, state: dict, path: dict, guidance) -> Batch:
+    """Encounter-model draws as a batch: the intruder a tracked obstacle, the UAV level at its drawn
+    altitude, NMAC and well clear evaluated on every hold; early stop past t_CPA once the range opens
+    beyond both the release range and twice DTHR."""
+    n = draws.index.shape[0]
+    e = spec.encounter
+    uav = uav.copy()
+    uav[:, K.UAV.altitude] = draws.extra["ownship_altitude"]
+    obstacle = obstacle_rows(K.OBSTACLE_TRACK, n, track_dt=1.0)
+    thresholds = e.well_clear.thresholds()
+    stop = {}
+    if spec.simulation.early_stop:
+        stop = {"stop_range": np.maximum(draws.detection_range * spec.avoidance.release_factor, 2.0 * thresholds[0]), "stop_after": draws.time_to_cpa}
+    run = run_rows(
+        spec.simulation.control_rate, path, n, stop_distance=spec.simulation.collision_distance,
+        nmac=(e.nmac.horizontal, e.nmac.vertical), well_clear=thresholds, **stop,
+    )  # fmt: skip
+    first = draws.track[:, 0, :]
+    step = draws.track[:, 1, :] - first
+    x0 = initial_states({**state, "x_o": first[:, 0], "y_o": first[:, 1], "psi_o": np.arctan2(step[:, 1], step[:, 0])}, n)
+    return Batch(
+        guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
+        draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds, draws.track,
+    )  # fmt: skip

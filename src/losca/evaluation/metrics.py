@@ -3,12 +3,16 @@
 Every estimate is a weighted sum, so importance-sampled campaigns need no other code: with weights
 w_i (likelihood ratios, 1 for plain Monte Carlo) over N encounters,
 
-    P(NMAC | avoidance) = sum_i w_i nmac_with_i / N,      P(NMAC | none) = sum_i w_i nmac_without_i / N,
-    RR = sum_i w_i nmac_with_i / sum_i w_i nmac_without_i,  induced = sum_i w_i nmac_with_i (1 - nmac_without_i).
+    P(NMAC | avoidance) = sum_i w_i nmac_with_i / sum_i w_i,   P(NMAC | none) = sum_i w_i nmac_without_i / sum_i w_i,
+    RR = sum_i w_i nmac_with_i / sum_i w_i nmac_without_i,     induced = sum_i w_i nmac_with_i (1 - nmac_without_i),
+
+and the same for loss of well clear (LoWC) where it is evaluated. Weights need not be normalised
+(the MIT LL pairing weights are not): every probability is a ratio of weighted sums.
 
 The confidence intervals are percentile intervals of the nonparametric (paired) bootstrap. Encounters with
 the same contribution (w nmac_with, w nmac_without) are exchangeable, so resampling N encounters is exactly
 a multinomial draw over the distinct contributions: exact, and with unit weights only four groups.
+With importance weights the bootstrap resamples encounters, weights and all (the weighted bootstrap).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ContributionCounts", "RiskEstimate", "risk_estimate"]
+__all__ = ["ContributionCounts", "RiskEstimate", "add_binned", "risk_estimate"]
 
 CONFIDENCE = 0.95
 N_BOOTSTRAP = 2000
@@ -27,25 +31,52 @@ N_BOOTSTRAP = 2000
 
 @dataclass
 class ContributionCounts:
-    """Counts of distinct (w nmac_with, w nmac_without) pairs: all a risk estimate needs, in O(groups) memory."""
+    """Counts of distinct contributions (w nmac_with, w nmac_without, w, w lowc_with, w lowc_without):
+    all a risk estimate needs, in O(groups) memory. Without weights and well clear there are at most
+    four groups; importance weights make every encounter its own group."""
 
     counts: Counter = field(default_factory=Counter)
+    well_clear: bool = False
 
-    def add(self, nmac_with: np.ndarray, nmac_without: np.ndarray, weights: np.ndarray) -> None:
-        a = weights * nmac_with.astype(float)
-        b = weights * nmac_without.astype(float)
-        pairs, counts = np.unique(np.column_stack([a, b]), axis=0, return_counts=True)
-        for (x, y), c in zip(pairs, counts):
-            self.counts[(float(x), float(y))] += int(c)
+    def add(self, nmac_with, nmac_without, weights, lowc_with=None, lowc_without=None) -> None:
+        w = np.asarray(weights, dtype=float)
+        if lowc_with is not None:
+            self.well_clear = True
+        zero = np.zeros_like(w)
+        columns = [
+            w * np.asarray(nmac_with, dtype=float), w * np.asarray(nmac_without, dtype=float), w,
+            zero if lowc_with is None else w * np.asarray(lowc_with, dtype=float),
+            zero if lowc_without is None else w * np.asarray(lowc_without, dtype=float),
+        ]  # fmt: skip
+        groups, counts = np.unique(np.column_stack(columns), axis=0, return_counts=True)
+        for row, c in zip(groups.tolist(), counts.tolist()):
+            self.counts[tuple(row)] += c
 
     @property
     def n(self) -> int:
         return sum(self.counts.values())
 
 
+def add_binned(groups: list[ContributionCounts], edges, values, weights, flags) -> None:
+    """Add encounters to ``groups[k]`` by the bin ``[edges[k], edges[k+1])`` of ``values`` (the last
+    bin closed); ``flags`` are (nmac_with, nmac_without, lowc_with or None, lowc_without or None)."""
+    which = np.digitize(values, edges) - 1
+    which[values == edges[-1]] = len(edges) - 2
+    for k, group in enumerate(groups):
+        mask = which == k
+        if mask.any():
+            picked = [None if f is None else np.asarray(f)[mask] for f in flags]
+            group.add(picked[0], picked[1], weights[mask], picked[2], picked[3])
+
+
 @dataclass(frozen=True)
 class RiskEstimate:
-    """Point estimates and (lo, hi) bootstrap intervals. NaN where undefined (no NMAC without avoidance)."""
+    """Point estimates and (lo, hi) bootstrap intervals. NaN where undefined (no NMAC without avoidance).
+
+    Probabilities are weighted means (sum of w x / sum of w); counts (``nmac_with``, ``induced_nmac``,
+    ...) are weighted sums. ``effective_sample_size`` is (sum w)^2 / sum w^2 (N for unit weights).
+    The ``lowc_*`` fields exist where well clear was evaluated.
+    """
 
     encounters: int
     nmac_with: float
@@ -60,9 +91,14 @@ class RiskEstimate:
     induced_nmac_ci: tuple[float, float]
     confidence: float
     bootstrap_replicates: int
+    effective_sample_size: float = math.nan
+    lowc: dict | None = None
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+        out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items() if k != "lowc"}
+        if self.lowc is not None:
+            out.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in self.lowc.items()})
+        return out
 
 
 def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
@@ -74,48 +110,83 @@ def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
     return (float(lo), float(hi))
 
 
+MULTINOMIAL_GROUPS = 64
+"""Up to this many groups a replicate is one multinomial draw over the groups; beyond, N encounters are
+drawn by index and counted per group (the same distribution, much faster for many groups)."""
+
+
+def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, size: int) -> np.ndarray:
+    if k.size <= MULTINOMIAL_GROUPS:
+        return rng.multinomial(n, k / n, size=size)
+    edges = np.cumsum(k)
+    out = np.empty((size, k.size), dtype=np.int64)
+    for r in range(size):
+        out[r] = np.bincount(np.searchsorted(edges, rng.integers(0, n, n), side="right"), minlength=k.size)
+    return out
+
+
+def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(b > 0, a / b, np.nan)
+
+
 def risk_estimate(
     counts: ContributionCounts,
     rng: np.random.Generator,
     n_bootstrap: int = N_BOOTSTRAP,
     confidence: float = CONFIDENCE,
 ) -> RiskEstimate:
-    """Risk ratio and NMAC probabilities with percentile-bootstrap intervals from grouped contributions."""
+    """Risk ratios and NMAC (and LoWC) probabilities with percentile-bootstrap intervals from grouped contributions."""
     n = counts.n
     groups = sorted(counts.counts.items())
-    a = np.array([g[0][0] for g in groups])
-    b = np.array([g[0][1] for g in groups])
-    c = np.array([g[0][0] if g[0][1] == 0.0 else 0.0 for g in groups])
-    k = np.array([g[1] for g in groups], dtype=np.int64)
-    total_a, total_b, total_c = float(a @ k), float(b @ k), float(c @ k)
+    g = np.array([key for key, _ in groups], dtype=float).reshape(-1, 5)
+    k = np.array([c for _, c in groups], dtype=np.int64)
+    a, b, w, la, lb = g.T
+    c = np.where(b == 0.0, a, 0.0)
+    lc = np.where(lb == 0.0, la, 0.0)
     nan = (math.nan, math.nan)
     if n == 0:
         return RiskEstimate(0, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, nan, nan, nan, nan, confidence, 0)
-    reps_a, reps_b, reps_c = [], [], []
+    values = np.column_stack([a, b, c, w, la, lb, lc])
+    totals = values.T @ k
+    reps = []
     chunk = max(1, min(n_bootstrap, 10_000_000 // max(1, len(groups))))
     done = 0
     while done < n_bootstrap:
         size = min(chunk, n_bootstrap - done)
-        m = rng.multinomial(n, k / n, size=size)
-        reps_a.append(m @ a)
-        reps_b.append(m @ b)
-        reps_c.append(m @ c)
+        reps.append(_replicates(rng, n, k, size) @ values)
         done += size
-    ra, rb, rc = np.concatenate(reps_a), np.concatenate(reps_b), np.concatenate(reps_c)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rr = np.where(rb > 0, ra / rb, np.nan)
+    r = np.concatenate(reps)
+    ra, rb, rc, rw, rla, rlb, rlc = r.T
+    total_a, total_b, total_c, total_w, total_la, total_lb, total_lc = (float(v) for v in totals)
+    lowc = None
+    if counts.well_clear:
+        lowc = {
+            "lowc_with": total_la,
+            "lowc_without": total_lb,
+            "induced_lowc": total_lc,
+            "p_lowc_with": total_la / total_w,
+            "p_lowc_without": total_lb / total_w,
+            "lowc_risk_ratio": total_la / total_lb if total_lb > 0 else math.nan,
+            "lowc_risk_ratio_ci": _interval(_ratio(rla, rlb), confidence),
+            "p_lowc_with_ci": _interval(rla / rw, confidence),
+            "p_lowc_without_ci": _interval(rlb / rw, confidence),
+            "induced_lowc_ci": _interval(rlc, confidence),
+        }
     return RiskEstimate(
         encounters=n,
         nmac_with=total_a,
         nmac_without=total_b,
         induced_nmac=total_c,
-        p_nmac_with=total_a / n,
-        p_nmac_without=total_b / n,
+        p_nmac_with=total_a / total_w,
+        p_nmac_without=total_b / total_w,
         risk_ratio=total_a / total_b if total_b > 0 else math.nan,
-        risk_ratio_ci=_interval(rr, confidence),
-        p_nmac_with_ci=_interval(ra / n, confidence),
-        p_nmac_without_ci=_interval(rb / n, confidence),
+        risk_ratio_ci=_interval(_ratio(ra, rb), confidence),
+        p_nmac_with_ci=_interval(ra / rw, confidence),
+        p_nmac_without_ci=_interval(rb / rw, confidence),
         induced_nmac_ci=_interval(rc, confidence),
         confidence=confidence,
         bootstrap_replicates=n_bootstrap,
+        effective_sample_size=total_w**2 / float((w * w) @ k),
+        lowc=lowc,
     )

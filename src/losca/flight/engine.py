@@ -47,6 +47,8 @@ class Batch:
         Control periods to fly.
     seeds : ndarray (N,) of uint64
         Each encounter's sensor stream.
+    track : ndarray (N, K, 3), optional
+        Tracked obstacles' x, y, h [m] every OBSTACLE.track_dt from t = 0 (None: no tracked obstacle).
     """
 
     law: LawChoice
@@ -61,13 +63,14 @@ class Batch:
     schedule_w: np.ndarray
     n_steps: int
     seeds: np.ndarray
+    track: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.x0.shape[0]
 
     def rows(self, which) -> Batch:
         """The encounters ``which`` (a slice or index array) of this batch."""
-        arrays = {name: getattr(self, name)[which] for name in _ROW_FIELDS}
+        arrays = {name: getattr(self, name)[which] for name in _ROW_FIELDS if getattr(self, name) is not None}
         return replace(self, **arrays)
 
     def with_law(self, law: LawChoice) -> Batch:
@@ -80,7 +83,7 @@ class Batch:
         return self.run[:, RUN.dt]
 
 
-_ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "schedule_t", "schedule_w", "seeds")
+_ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "schedule_t", "schedule_w", "seeds", "track")
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,6 +146,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
         np.ascontiguousarray(batch.schedule_t, dtype=np.float64).reshape(n, -1),
         np.ascontiguousarray(batch.schedule_w, dtype=np.float64).reshape(n, -1),
+        np.zeros((n, 0, 3)) if batch.track is None else np.ascontiguousarray(batch.track, dtype=np.float64).reshape(n, -1, 3),
         int(batch.n_steps),
         np.zeros(n),
         np.ascontiguousarray(batch.seeds, dtype=np.uint64),
@@ -183,6 +187,10 @@ class BatchSummary:
         First switch-on time [s] (inf: never).
     steps : ndarray of int
         Control steps flown.
+    nmac, lowc : ndarray of bool
+        Whether the NMAC cylinder was entered and well clear lost (False where not evaluated).
+    vertical_separation : ndarray
+        Vertical separation at the minimum distance [m].
     """
 
     min_distance: np.ndarray
@@ -194,6 +202,9 @@ class BatchSummary:
     extra_path_length: np.ndarray
     first_detection: np.ndarray
     steps: np.ndarray
+    nmac: np.ndarray
+    lowc: np.ndarray
+    vertical_separation: np.ndarray
 
 
 def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
@@ -223,4 +234,7 @@ def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
         extra_path_length=s[:, SUMMARY.extra_path].copy(),
         first_detection=s[:, SUMMARY.first_on].copy(),
         steps=steps.astype(np.int64),
+        nmac=s[:, SUMMARY.nmac] != 0.0,
+        lowc=s[:, SUMMARY.lowc] != 0.0,
+        vertical_separation=s[:, SUMMARY.vertical_separation].copy(),
     )

@@ -75,7 +75,7 @@ def uav_rows(uav, n: int) -> tuple[np.ndarray, dict, dict]:
     values = {
         "task": K.TASK_STRAIGHT, "speed": uav.speed, "speed_min": uav.speed_min, "speed_max": uav.speed_max,
         "turn_rate_max": uav.turn_rate_max, "turn_rate": 0.0, "vt_speed": 0.0, "vt_turn_rate": 0.0,
-        "eta_v": 0.0, "eta_omega": 0.0, "m": 0.0, "vt_turn_rate_max": 0.0,
+        "eta_v": 0.0, "eta_omega": 0.0, "m": 0.0, "vt_turn_rate_max": 0.0, "altitude": 0.0,
     }  # fmt: skip
     state = {"x_r": uav.x, "y_r": uav.y, "psi_r": uav.heading, "x_vt": 0.0, "y_vt": 0.0, "psi_vt": 0.0}
     if task.kind == "virtual-target":
@@ -91,7 +91,9 @@ def uav_rows(uav, n: int) -> tuple[np.ndarray, dict, dict]:
     return np.tile(pack(K.UAV, values), (n, 1)), state, path
 
 
-def run_rows(control_rate: float, path: dict, n: int, *, stop_range=math.inf, stop_after=0.0, stop_distance=0.0) -> np.ndarray:
+def run_rows(
+    control_rate: float, path: dict, n: int, *, stop_range=math.inf, stop_after=0.0, stop_distance=0.0, nmac=(0.0, 0.0), well_clear=(0.0, 0.0, 0.0, 0.0)
+) -> np.ndarray:
     """Run rows (layout :data:`~losca.core.engine.RUN`), with exact coasting on.
 
     Parameters
@@ -108,12 +110,20 @@ def run_rows(control_rate: float, path: dict, n: int, *, stop_range=math.inf, st
         ... from this time on [s].
     stop_distance : float or ndarray
         Early stop once the range falls below it [m] (0: never).
+    nmac : (float, float)
+        The NMAC cylinder's horizontal radius and half height [m] ((0, 0): not evaluated).
+    well_clear : (float, float, float, float)
+        DTHR, ZTHR [m], TTHR, TCOA [s] of the well-clear test (DTHR 0: not evaluated).
 
     Returns
     -------
     ndarray (n, len(RUN))
     """
-    values = {"dt": 1.0 / control_rate, "coast": 1.0, "stop_range": stop_range, "stop_after": stop_after, "stop_distance": stop_distance, **path}
+    values = {
+        "dt": 1.0 / control_rate, "coast": 1.0, "stop_range": stop_range, "stop_after": stop_after, "stop_distance": stop_distance, **path,
+        "nmac_radius": nmac[0], "nmac_height": nmac[1],
+        **dict(zip(("wc_dthr", "wc_zthr", "wc_tthr", "wc_tcoa"), well_clear)),
+    }  # fmt: skip
     return np.broadcast_to(pack(K.RUN, values), (n, len(K.RUN))).copy()
 
 
@@ -178,7 +188,9 @@ def guidance_rows(
     )
 
 
-def obstacle_rows(kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.0, turn_rate_max=0.0, eta_v=0.0, eta_omega=0.0) -> np.ndarray:
+def obstacle_rows(
+    kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.0, turn_rate_max=0.0, eta_v=0.0, eta_omega=0.0, altitude=0.0, track_dt=0.0
+) -> np.ndarray:
     """Obstacle rows (layout :data:`~losca.core.engine.OBSTACLE`).
 
     Parameters
@@ -193,6 +205,10 @@ def obstacle_rows(kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.
         An attacker's turn-rate bound [rad/s].
     eta_v, eta_omega : float or ndarray
         An attacker's speed and turn gains (Section 4.2).
+    altitude : float or ndarray
+        A level obstacle's altitude [m] (the UAV's is in its row).
+    track_dt : float
+        A tracked obstacle's sample period [s].
 
     Returns
     -------
@@ -200,7 +216,7 @@ def obstacle_rows(kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.
     """
     values = {
         "kind": kind, "speed": speed, "speed_min": speed_min, "speed_max": speed_max,
-        "turn_rate_max": turn_rate_max, "eta_v": eta_v, "eta_omega": eta_omega,
+        "turn_rate_max": turn_rate_max, "eta_v": eta_v, "eta_omega": eta_omega, "altitude": altitude, "track_dt": track_dt,
     }  # fmt: skip
     return np.broadcast_to(pack(K.OBSTACLE, values), (n, len(K.OBSTACLE))).copy()
 

@@ -45,6 +45,9 @@ class SensorSpec(Spec):
         Image width [px]: bearings are quantised to whole pixels of a pinhole camera (None: not).
     half_fov_deg : float
         Half field of view [deg] (180: omnidirectional).
+    half_vfov_deg : float
+        Half the vertical field of view about the horizon [deg] (90: no limit). The gimbal pans only, so
+        an intruder more than this far above or below the UAV's horizon is not seen.
     pan_limit_deg : float
         Gimbal pan limit [deg] (0: fixed camera).
     slew_rate_deg_s : float, optional
@@ -64,6 +67,7 @@ class SensorSpec(Spec):
     bias_deg: float = Field(default=0.0, ge=-180.0, le=180.0)
     image_width_px: int | None = Field(default=None, ge=2, le=100_000)
     half_fov_deg: float = Field(default=180.0, gt=0.0, le=180.0)
+    half_vfov_deg: float = Field(default=90.0, gt=0.0, le=90.0)
     pan_limit_deg: float = Field(default=180.0, ge=0.0, le=180.0)
     slew_rate_deg_s: float | None = Field(default=None, gt=0.0, le=1e5)
     frame_rate_hz: float | None = Field(default=None, gt=0.0, le=1e4)
@@ -93,11 +97,11 @@ class SensorSpec(Spec):
 PROFILES = {
     "ideal": SensorSpec(name="ideal"),
     "camera-good": SensorSpec(
-        name="camera-good", noise_deg=0.5, image_width_px=1920, half_fov_deg=30.0, slew_rate_deg_s=90.0,
+        name="camera-good", noise_deg=0.5, image_width_px=1920, half_fov_deg=30.0, half_vfov_deg=18.0, slew_rate_deg_s=90.0,
         frame_rate_hz=30.0, latency_s=0.05, dropout=0.02,
     ),
     "camera-poor": SensorSpec(
-        name="camera-poor", noise_deg=2.0, image_width_px=640, half_fov_deg=60.0, pan_limit_deg=0.0,
+        name="camera-poor", noise_deg=2.0, image_width_px=640, half_fov_deg=60.0, half_vfov_deg=52.4, pan_limit_deg=0.0,
         frame_rate_hz=10.0, latency_s=0.2, dropout=0.15, burst_length=3.0,
     ),
 }  # fmt: skip
@@ -152,5 +156,6 @@ def sensor_rows(sensor: SensorSpec, acquire_range, release_range) -> np.ndarray:
             "burst": sensor.burst_length,
             "acquire_range": acquire_range,
             "release_range": release_range,
+            "half_vfov": math.radians(sensor.half_vfov_deg),
         },
     )

@@ -20,11 +20,12 @@ __all__ = ["reference_markdown"]
 _UNITS = {
     "m/s": ("speed", "speed_min", "speed_max", "obstacle_speed"),
     "rad/s": ("turn_rate", "turn_rate_max", "threat_rate"),
-    "m": ("x", "y", "range", "acquire_range", "release_range", "safety_distance", "nmac_distance", "collision_distance", "miss_distance", "detection_range"),
+    "m": ("x", "y", "range", "acquire_range", "release_range", "safety_distance", "nmac_distance", "collision_distance", "miss_distance", "detection_range",
+          "ownship_altitude", "edges", "max_hmd_shift", "max_vmd_shift", "horizontal", "vertical"),
     "s": ("horizon", "time", "t_on", "t_off", "coast_time", "latency_s", "time_to_cpa", "start", "duration"),
     "rad": ("heading", "bearing", "relative_heading"),
     "Hz": ("control_rate", "frame_rate_hz"),
-    "deg": ("noise_deg", "bias_deg", "half_fov_deg", "pan_limit_deg"),
+    "deg": ("noise_deg", "bias_deg", "half_fov_deg", "half_vfov_deg", "pan_limit_deg"),
     "deg/s": ("slew_rate_deg_s",),
     "px": ("image_width_px",),
     "frames": ("burst_length",),
@@ -48,8 +49,8 @@ def _type(annotation) -> str:
     text = getattr(annotation, "__name__", None) if inspect.isclass(annotation) else None
     if text is None:
         text = repr(annotation).replace("typing.", "")
-    text = re.sub(r"Annotated\[(\w+), [^\]]*\]", r"\1", text)
     text = re.sub(r"losca\.[\w.]+\.", "", text)
+    text = re.sub(r"Annotated\[(\w+), [^\]]*\]", r"\1", text)
     text = text.replace("NoneType", "None").replace("<class '", "").replace("'>", "")
     return text
 

@@ -119,7 +119,7 @@ def _campaign(folder: Path, go):
             running += c
             cumulative.append(running / total)
         fig.add_scatter(x=hist["edges"][1:] + [hist["edges"][-1]], y=cumulative, name=label, line={"shape": "hv"})
-    fig.add_vline(x=summary["nmac_distance"], line={"color": "red"}, annotation_text="NMAC")
+    fig.add_vline(x=summary.get("nmac_distance", summary.get("nmac_volume", {}).get("horizontal")), line={"color": "red"}, annotation_text="NMAC")
     fig.update_layout(
         title="Minimum-distance CDF (unavoided: a step at 0 when every encounter is a collision course)",
         xaxis={"type": "log", "title": "minimum distance [m]", "range": [math.log10(hist["edges"][1]), math.log10(hist["edges"][-1])]},

@@ -199,15 +199,22 @@ def campaign_risk_by_speed(summary: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
+def _nmac_line(summary: dict) -> tuple[float, str]:
+    if "nmac_volume" in summary:
+        return summary["nmac_volume"]["horizontal"], "NMAC horizontal size (and < 100 ft vertically)"
+    return summary["nmac_distance"], "NMAC distance"
+
+
 def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
-    """Weighted CDF of the minimum distance, with and without avoidance, against the NMAC distance."""
+    """Weighted CDF of the minimum (horizontal) distance, with and without avoidance, against the NMAC distance."""
     hist = summary["min_distance_histogram"]
     upper = np.append(np.array(hist["edges"][1:]), hist["edges"][-1] * 10)
     fig, ax = plt.subplots(figsize=(7, 4))
     for arm, style in (("with", "-"), ("without", "--")):
         counts = np.array(hist[arm])
         ax.step(upper, np.cumsum(counts) / counts.sum(), style, where="post", color=UAV_COLOUR, label=f"{arm} avoidance")
-    ax.axvline(summary["nmac_distance"], color=OBSTACLE_COLOUR, lw=1, label="NMAC distance")
+    nmac, label = _nmac_line(summary)
+    ax.axvline(nmac, color=OBSTACLE_COLOUR, lw=1, label=label)
     ax.set_xscale("log")
     ax.set_xlim(0.1, 1e4)
     ax.set_ylim(-0.02, 1.02)
