@@ -438,7 +438,7 @@ def tracks(
 
 @app.command()
 def wellclear(
-    scenario: Path = typer.Argument(..., help="DAIDALUS scenario file (.daa or .xyz)."),
+    scenario: str = typer.Argument(..., help="DAIDALUS scenario: a .daa/.xyz file, or a bundled example (H1, H1_SUM)."),
     config: str = typer.Option("DO_365B_no_SUM", "--config", help="DAIDALUS configuration: DO_365B_no_SUM, DO_365B_SUM or a .conf path."),
     csv: bool = typer.Option(False, "--csv", help="Print DAIDALUS's alerting CSV (the default output)."),
     as_json: bool = typer.Option(False, "--json", help="Print the same rows as JSON objects."),

@@ -150,8 +150,18 @@ def parse_scenario(text: str, name: str = "<scenario>") -> tuple[list[Step], dic
     return steps, overrides
 
 
+BUILTIN = {"H1": "H1.daa", "H1_SUM": "H1_SUM.daa"}
+"""Bundled DAIDALUS v2.0.4 example scenarios (NASA Open Source Agreement v1.3): a head-on encounter,
+200 kt north against 600 kt south at 17000 ft, without and with sensor-uncertainty columns."""
+
+
 def load_scenario(path: str | Path) -> tuple[list[Step], dict]:
-    """Read a ``.daa`` / ``.xyz`` file (see :func:`parse_scenario`)."""
+    """Read a bundled scenario by name (``H1``, ``H1_SUM``) or a ``.daa`` / ``.xyz`` file by path (see
+    :func:`parse_scenario`)."""
+    if isinstance(path, str) and path in BUILTIN:
+        from importlib import resources
+
+        return parse_scenario(resources.files("losca.wellclear").joinpath("data", BUILTIN[path]).read_text(encoding="utf-8"), BUILTIN[path])
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
