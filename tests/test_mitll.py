@@ -130,3 +130,20 @@ def test_the_chained_glider_network_samples_in_topological_order():
     assert [model.transition.labels[i] for i in nexts] == ["\\dot h(t+1)", "\\dot \\psi(t+1)", "\\dot v(t+1)"]
     tracks = sample_tracks(model, 500, 30, generator(6, 0))
     assert np.isfinite(tracks.x).all() and tracks.h.min() >= 0.0
+
+
+def test_tracks_cli_writes_one_row_per_track_per_second(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from losca.cli import main
+    from losca.mitll.tracks import TRACK_COLUMNS
+
+    out = tmp_path / "tracks"
+    assert main(["tracks", "rotorcraft", "--n", "25", "--seed", "3", "--duration", "20", "--out", str(out)]) == 0
+    table = pq.read_table(out / "tracks.parquet")
+    assert tuple(table.column_names) == TRACK_COLUMNS and table.num_rows == 25 * 21
+    direct = sample_tracks(load_model("rotorcraft"), 25, 20, generator(3, 0))
+    assert np.array_equal(table.column("x").to_numpy(), direct.x.reshape(-1))
+    assert np.array_equal(table.column("t").to_numpy()[:21], np.arange(21.0))
+    assert main(["tracks", "rotorcraft", "--n", "25", "--out", str(out)]) == 2  # not empty without --force
+    assert main(["tracks", str(tmp_path / "missing.txt"), "--n", "2", "--out", str(tmp_path / "other")]) == 2
+    assert not (tmp_path / "other").exists()

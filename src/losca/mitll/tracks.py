@@ -29,6 +29,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..core.bayesnet import transition_walk
 from ..errors import LoscaError, ParameterError
 from .model import EncounterModel
 
@@ -192,6 +193,33 @@ def sample_tracks(
     return Tracks(t=np.arange(duration + 1, dtype=float), **out)
 
 
+def _walk_tables(model: EncounterModel, prior: float) -> dict:
+    """The transition network flattened for :func:`losca.core.bayesnet.transition_walk`."""
+    tnet = model.transition
+    nexts = [i for i in tnet.order() if tnet.counts[i] is not None]
+    tables = [_cumulative(tnet.counts[i], prior) for i in nexts]
+    width = max(len(tnet.parents[i]) for i in nexts)
+    parents = np.full((len(nexts), width), -1, dtype=np.int64)
+    for a, i in enumerate(nexts):
+        parents[a, : len(tnet.parents[i])] = tnet.parents[i]
+    sizes = np.array([t.shape[1] for t in tables], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum([t.size for t in tables])[:-1]]).astype(np.int64)
+    edge_list = [model.boundaries[origin] for origin, _, _ in model.dynamic]
+    return {
+        "nexts": np.array(nexts, dtype=np.int64),
+        "parents": parents,
+        "offsets": offsets,
+        "sizes": sizes,
+        "flat": np.concatenate([t.reshape(-1) for t in tables]),
+        "bins": np.array(tnet.bins, dtype=np.int64),
+        "dynamic": np.array(model.dynamic, dtype=np.int64).reshape(-1, 3),
+        "rates": np.array([model.resample_rates[origin] for origin, _, _ in model.dynamic]),
+        "edge_offsets": np.concatenate([[0], np.cumsum([e.size for e in edge_list])[:-1]]).astype(np.int64),
+        "edges": np.concatenate(edge_list),
+        "chained": any(p in nexts for i in nexts for p in tnet.parents[i]),
+    }
+
+
 def _sample_rows(model, n, duration, rng, index, conditioning, prior) -> dict[str, np.ndarray]:
     net = model.initial
     bins = np.empty((n, len(net.labels)), dtype=np.int64)
@@ -209,29 +237,17 @@ def _sample_rows(model, n, duration, rng, index, conditioning, prior) -> dict[st
     else:
         raise LoscaError(f"{model.name}: initial draws keep a vertical rate above the airspeed after {MAX_ROUNDS} rounds")
 
-    tnet = model.transition
-    state = np.zeros((n, len(tnet.labels)), dtype=np.int64)
+    walk = _walk_tables(model, prior)
+    state = np.zeros((n, len(model.transition.labels)), dtype=np.int64)
     state[:, : bins.shape[1]] = bins
-    initial_state = state.copy()
-    nexts = [i for i in tnet.order() if tnet.counts[i] is not None]
-    tables = {i: _cumulative(tnet.counts[i], prior) for i in nexts}
-    chained = any(p in nexts for i in nexts for p in tnet.parents[i])
-    frozen = conditioning == "upstream" and not chained
-    frozen_configuration = {i: tnet.configuration(i, initial_state) for i in nexts} if frozen else None
-    dynamic_values = {origin: np.empty((n, duration + 1)) for origin, _, _ in model.dynamic}
-    for origin, _, _ in model.dynamic:
-        dynamic_values[origin][:, 0] = values[:, origin]
-    for second in range(1, duration + 1):
-        for i in nexts:
-            j = frozen_configuration[i] if frozen else tnet.configuration(i, state)
-            state[:, i] = _draw(tables[i], j, rng)
-        for origin, now, nxt in model.dynamic:
-            changed = state[:, nxt] != state[:, now]
-            resample = rng.random(n) < model.resample_rates[origin]
-            fresh = _continuous(model.boundaries[origin], state[:, nxt], rng)
-            previous = dynamic_values[origin][:, second - 1]
-            dynamic_values[origin][:, second] = np.where(changed | resample, fresh, previous)
-            state[:, now] = state[:, nxt]
+    frozen = conditioning == "upstream" and not walk["chained"]
+    origins = [origin for origin, _, _ in model.dynamic]
+    uniforms = rng.random((duration, walk["nexts"].size + 2 * len(origins), n))
+    walked = transition_walk(
+        state, frozen, walk["nexts"], walk["parents"], walk["offsets"], walk["sizes"], walk["flat"], walk["bins"],
+        walk["dynamic"], walk["rates"], walk["edge_offsets"], walk["edges"], np.ascontiguousarray(values[:, origins].T), uniforms,
+    )  # fmt: skip
+    dynamic_values = {origin: walked[d] for d, origin in enumerate(origins)}
 
     vdot = dynamic_values[index["vdot"]] * KNOT
     hdot = dynamic_values[index["hdot"]] * FOOT_PER_MINUTE
