@@ -124,8 +124,9 @@ def test_dask_local_cluster_equals_local(tmp_path, name):
     _same_shards(_read_all(tmp_path / "local", plan), _read_all(tmp_path / "dask", plan))
 
 
-def test_corrupted_and_truncated_shards_are_recomputed(tmp_path):
-    plan = plan_campaign(_small(), 900, 2)
+@pytest.mark.parametrize("name", ["straight-line-v1", "mitll-fwse-v1"])
+def test_corrupted_and_truncated_shards_are_recomputed(tmp_path, name):
+    plan = plan_campaign(_small(name), 900, 2)
     out = tmp_path / "c"
     run_campaign(plan, out, workers=1)
     reference = (out / "summary.json").read_bytes()
@@ -148,6 +149,23 @@ def test_resume_refuses_another_campaign(tmp_path):
         run_campaign(plan_campaign(_small(), 300, 1), out, workers=1)
     with pytest.raises(LoscaError, match="nothing to resume"):
         run_campaign(plan_campaign(_small(), 300, 1), tmp_path / "empty", workers=1, resume=True)
+
+
+def test_resume_refuses_a_changed_model_file(tmp_path):
+    from losca.mitll.model import BUILTIN_MODELS
+
+    model = tmp_path / "model.txt"
+    source = _builtin_files("campaigns")["mitll-fwse-v1"].parents[1].parent / "mitll" / "data" / BUILTIN_MODELS["fwse"]
+    model.write_bytes(source.read_bytes())
+    plan = plan_campaign(_small("mitll-fwse-v1", **{"encounter.model": str(model)}), 300, 1)
+    out = tmp_path / "c"
+    run_campaign(plan, out, workers=1)
+    before = plan.fingerprint
+    model.write_bytes(source.read_bytes() + b"\n")  # still a valid model, other bytes
+    changed = plan_campaign(_small("mitll-fwse-v1", **{"encounter.model": str(model)}), 300, 1)
+    assert changed.fingerprint != before
+    with pytest.raises(LoscaError, match="made by another campaign"):
+        run_campaign(changed, out, workers=1, resume=True)
 
 
 def test_resume_refuses_shards_of_another_version(tmp_path, monkeypatch):

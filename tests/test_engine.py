@@ -133,3 +133,36 @@ def test_the_bench_floor_flies_the_same_encounters_as_the_engine():
     engine = run_batch(batch, 1)
     assert steps == engine.steps.sum() == 40 * 9000
     np.testing.assert_allclose(args[-1], engine.min_distance, rtol=0, atol=1e-6)
+
+
+def test_turn_schedules_switch_at_their_exact_instants():
+    """A random-turns obstacle changes its turn rate at the drawn times, between control steps (the hold is
+    split there): its flown position equals the piecewise-exact arc to 1e-6 m."""
+    import math
+
+    from losca.core.kinematics import propagate_arc
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.flight.engine import fly
+    from losca.seeds import generator
+
+    spec = load_campaign_spec("manoeuvring-v1")
+    draws = draw_encounters(spec, generator(4, 0), 0, 6)
+    batch = lower(spec, draws, False)
+    batch = type(batch)(**{**batch.__dict__, "run": batch.run.copy()})
+    batch.run[:, 2] = math.inf  # no early stop: compare at a fixed time
+    flown = fly(batch, threads=1, record=True)
+    dt = batch.dt[0]
+    for j in range(6):
+        times, rates = batch.schedule_t[j], batch.schedule_w[j]
+        assert np.any(np.abs(times / dt - np.round(times / dt)) > 1e-3)  # off the control grid
+        end = float(times[-1]) + 3.3
+        i = int(round(end / dt))
+        end = i * dt
+        x, y, psi = batch.x0[j, 3], batch.x0[j, 4], batch.x0[j, 5]
+        now, rate = 0.0, 0.0
+        for tk, wk in zip(times, rates):
+            x, y, psi = propagate_arc(x, y, psi, batch.obstacle[j, 1], rate, tk - now)
+            now, rate = tk, wk
+        x, y, psi = propagate_arc(x, y, psi, batch.obstacle[j, 1], rate, end - now)
+        series = flown.series(j)
+        assert abs(series["x_o"][i] - x) < 1e-6 and abs(series["y_o"][i] - y) < 1e-6

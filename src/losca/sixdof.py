@@ -26,7 +26,19 @@ import numpy as np
 
 from . import defaults as D
 from .core.dispatch import specialisation
-from .core.engine import RUN, STATE, TASK_VIRTUAL_TARGET, UAV, guidance, obstacle_command, scheduled_rate, task_command
+from .core.engine import (
+    OBSTACLE,
+    OBSTACLE_TURN_SCHEDULE,
+    RUN,
+    STATE,
+    TASK_VIRTUAL_TARGET,
+    UAV,
+    guidance,
+    obstacle_command,
+    obstacle_hold,
+    scheduled_rate,
+    task_command,
+)
 from .core.geometry import wrap_angle
 from .core.kinematics import propagate_arc
 from .core.laws import saturate
@@ -238,6 +250,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     queues = np.empty(depth), np.empty(depth), np.empty(depth)
     sensing, rng, threat, on = SENSOR_MEMORY, np.uint64(row.seeds[0]), THREAT_MEMORY, 0.0
     uses_bearing = sw[SWITCH.mode] != NEVER
+    scheduled = obstacle[OBSTACLE.kind] == OBSTACLE_TURN_SCHEDULE
     rows = []
     step = None
     for i in range(row.n_steps + 1):
@@ -258,7 +271,12 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         if i == row.n_steps:
             break
         craft.step(omega_r, v_r, dt)
-        x[s.x_o], x[s.y_o], x[s.psi_o] = propagate_arc(x[s.x_o], x[s.y_o], x[s.psi_o], v_o, omega_o, dt)
+        if scheduled:
+            x[s.x_o], x[s.y_o], x[s.psi_o], _, _ = obstacle_hold(
+                x[s.x_o], x[s.y_o], x[s.psi_o], math.cos(x[s.psi_o]), math.sin(x[s.psi_o]), v_o, omega_o, t, dt, row.schedule_t[0], row.schedule_w[0]
+            )
+        else:
+            x[s.x_o], x[s.y_o], x[s.psi_o] = propagate_arc(x[s.x_o], x[s.y_o], x[s.psi_o], v_o, omega_o, dt)
         x[s.psi_o] = wrap_angle(x[s.psi_o])
         if virtual_target:
             x[s.x_vt], x[s.y_vt], x[s.psi_vt] = propagate_arc(x[s.x_vt], x[s.y_vt], x[s.psi_vt], uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)

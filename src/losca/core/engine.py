@@ -97,6 +97,27 @@ def scheduled_rate(t, schedule_t, schedule_w):
 
 
 @njit(cache=True)
+def obstacle_hold(xo, yo, psio, co, so, v_o, omega_o, t, span, schedule_t, schedule_w):
+    """A turn-schedule obstacle over [t, t + span] [s] at speed ``v_o``: turning at ``omega_o`` up to the
+    schedule's next change, then at each scheduled rate from its exact time on (the hold split there).
+
+    Returns ``(x, y, psi, cos psi, sin psi)`` (psi not wrapped), as :func:`propagate_arc_dir`.
+    """
+    end = t + span
+    now = t
+    rate = omega_o
+    for k in range(schedule_t.shape[0]):
+        tk = schedule_t[k]
+        if tk >= end:
+            break
+        if tk > now:
+            xo, yo, psio, co, so = propagate_arc_dir(xo, yo, psio, co, so, v_o, rate, tk - now)
+            now = tk
+            rate = schedule_w[k]
+    return propagate_arc_dir(xo, yo, psio, co, so, v_o, rate, end - now)
+
+
+@njit(cache=True)
 def task_command(x, uav):
     """The nominal task's (V_r [m/s], omega_tr [rad/s]) for the state tuple ``x``: Eqs. (14)-(15) or constant."""
     if uav[UAV.task] == TASK_VIRTUAL_TARGET:
@@ -308,7 +329,9 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
 
     At each step t_i = i dt: the sensor delivers what it has, guidance updates the switch and the law
-    commands, then every vehicle is propagated exactly to t_{i+1} with :func:`hold_step`. The minimum
+    commands, then every vehicle is propagated exactly to t_{i+1} with :func:`hold_step`; a
+    turn-schedule obstacle changes its turn rate at the drawn instants, not at the next control step
+    (:func:`obstacle_hold` splits the hold there): it is not a digital controller. The minimum
     distance is taken over each hold's relative chord (the relative motion is linear to within
     O(omega dt^2)), not only at the samples. The run stops early once resolved: from RUN.stop_after
     on with the range opening beyond RUN.stop_range, or with the range below RUN.stop_distance.
@@ -435,9 +458,9 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                         break
             if idle:
                 span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change))
+        start = x
+        start_dirs = dirs
         if span > 1:
-            start = x
-            start_dirs = dirs
             if keep:
                 for k in range(1, span):
                     mid, _ = hold_step(start, start_dirs, u, uav, k * dt)
@@ -449,6 +472,12 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
             vy = u[U_VR] * dirs[1] - v_o * dirs[3]
             lowc = wcv_horizontal(-ax, -ay, vx, vy, dthr, tthr) and wcv_vertical(-dz, -vz_o, zthr, tcoa)
         x, dirs = hold_step(x, dirs, u, uav, span * dt)
+        if scheduled:
+            xo, yo, psio, co, so = obstacle_hold(
+                start[s.x_o], start[s.y_o], start[s.psi_o], start_dirs[2], start_dirs[3], u[U_VO], u[U_OMEGA_O], t, span * dt, schedule_t, schedule_w
+            )
+            x = (x[0], x[1], x[2], xo, yo, wrap_angle(psio), x[6], x[7], x[8])
+            dirs = (dirs[0], dirs[1], co, so, dirs[4], dirs[5])
         dz_next = dz
         if tracked:
             px, py, z_o, heading, _, _ = track_state(track, track_dt, (i + span) * dt)

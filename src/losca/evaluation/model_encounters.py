@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -38,7 +39,7 @@ from pydantic import Field, model_validator
 from scipy.special import ellipe
 
 from ..errors import LoscaError
-from ..mitll import load_model, sample_tracks
+from ..mitll import BUILTIN_MODELS, load_model, sample_tracks
 from ..mitll.tracks import FOOT
 from ..spec import MAX_RANGE, Spec
 from ..wellclear import load_configuration
@@ -178,9 +179,17 @@ class ModelEncounterSpec(Spec):
         return self.horizontal_miss.edges[-1]
 
 
-@lru_cache(maxsize=8)
 def model_file(name: str):
-    """The parsed model ``name`` (bundled or a path), read once per process."""
+    """The parsed model ``name`` (bundled or a path), read again only when the file changes."""
+    path = Path(name)
+    if name not in BUILTIN_MODELS and path.is_file():
+        stat = path.stat()
+        return _parsed(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    return _parsed(name, 0, 0)
+
+
+@lru_cache(maxsize=8)
+def _parsed(name: str, mtime_ns: int, size: int):
     return load_model(name)
 
 
