@@ -52,6 +52,23 @@ def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
     assert six.time_of_min_distance == pytest.approx(kin.time_of_min_distance, abs=5.0)
 
 
+def test_in_run_figures_show_the_paper_gains_limit_cycle():
+    """Measured on the run itself: at k = 1.1 the eta loop limit-cycles (bank +-27 deg about the
+    manoeuvre, 0.35 rad/s RMS turn-rate error), at k = 0.3 it does not; the steady-turn test says
+    neither."""
+    from losca.flight.laws import make_law
+    from losca.flight.lowering import lower_scenario
+    from losca.scenarios import load_scenario
+    from losca.sixdof import in_run_figures
+
+    spec = load_scenario("paper-scenario-1-v1")
+    paper = in_run_figures(fly_sixdof(lower_scenario(spec, obstacle_speed=18.0)))
+    gentle = in_run_figures(fly_sixdof(lower_scenario(spec, obstacle_speed=18.0, law=make_law("paper", k=0.3))))
+    assert paper["bank_oscillation_amplitude"] > 20.0 and paper["turn_rate_error_rms"] > 0.2
+    assert gentle["bank_oscillation_amplitude"] < 10.0 and gentle["turn_rate_error_rms"] < 0.05
+    assert paper["avoidance_time"] > 100.0
+
+
 @pytest.mark.slow
 def test_sixdof_campaign_runs_on_the_campaign_draws():
     from losca.evaluation.encounters import load_campaign_spec

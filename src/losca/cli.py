@@ -606,7 +606,7 @@ def sixdof(
     from .flight.sim import simulate
     from .jsonio import write_json
     from .scenarios import load_scenario
-    from .sixdof import fly_sixdof, steady_turn_error
+    from .sixdof import fly_sixdof, in_run_figures, steady_turn_error
 
     require("jsbsim", "6-DOF runs")
     require("matplotlib", "the 6-DOF figure")
@@ -628,8 +628,9 @@ def sixdof(
         "time_of_min_distance_sixdof": six.time_of_min_distance,
         "min_distance_kinematic": kin.min_distance,
         "time_of_min_distance_kinematic": kin.time_of_min_distance,
-        "turn_rate_tracking_error": steady_turn_error(aircraft.value, speed, 0.1),
+        **in_run_figures(six),
         "max_bank_deg": float(abs(six.data["bank"]).max() * 57.29577951308232),
+        "steady_turn_rate_error": steady_turn_error(aircraft.value, speed, 0.1),
     }
     from .report.plots import sixdof_overlay
 

@@ -48,7 +48,7 @@ from .errors import LoscaError, ParameterError
 from .flight.engine import Batch
 from .flight.sim import avoidance_intervals
 
-__all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "fly_sixdof", "steady_turn_error"]
+__all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "fly_sixdof", "in_run_figures", "steady_turn_error"]
 
 G = 9.80665
 FT = 0.3048
@@ -197,6 +197,45 @@ def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_
         craft.step(turn_rate, speed, 0.1)
         rates.append(craft.turn_rate())
     return abs(float(np.mean(rates)) - turn_rate) / abs(turn_rate)
+
+
+BANK_SETTLE_S = 10.0
+"""Avoidance time after which the bank angle's oscillation is measured [s]."""
+TREND_WINDOW_S = 10.0
+"""Width of the centred moving average that separates the manoeuvre from the oscillation about it [s]."""
+
+
+def in_run_figures(result: SixDofResult) -> dict:
+    """Figures measured on the 6-DOF run itself, over its avoidance interval (switch on).
+
+    Returns
+    -------
+    dict
+        ``turn_rate_error_rms`` [rad/s]: RMS of commanded minus achieved turn rate while avoiding;
+        ``bank_oscillation_amplitude`` [deg]: the largest departure of the bank angle from its
+        :data:`TREND_WINDOW_S` moving average (the manoeuvre itself), from :data:`BANK_SETTLE_S` after
+        the switch first turns on to when it last turns off (NaN when avoidance is shorter);
+        ``avoidance_time`` [s].
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    data = result.data
+    on = data["switch"] != 0.0
+    if not on.any():
+        return {"turn_rate_error_rms": math.nan, "bank_oscillation_amplitude": math.nan, "avoidance_time": 0.0}
+    error = data["omega_cmd"][on] - data["omega"][on]
+    t = data["t"]
+    first, last = t[on][0], t[on][-1]
+    dt = float(t[1] - t[0])
+    bank = np.degrees(data["bank"])
+    trend = uniform_filter1d(bank, size=max(1, int(round(TREND_WINDOW_S / dt))), mode="nearest")
+    late = on & (t >= first + BANK_SETTLE_S) & (t <= last)
+    departure = np.abs(bank - trend)[late]
+    return {
+        "turn_rate_error_rms": float(np.sqrt(np.mean(error**2))),
+        "bank_oscillation_amplitude": float(departure.max()) if departure.size else math.nan,
+        "avoidance_time": float(last - first),
+    }
 
 
 @dataclass(frozen=True, eq=False)
