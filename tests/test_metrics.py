@@ -78,3 +78,19 @@ def test_no_nmac_without_avoidance_leaves_ratio_undefined():
 def test_same_seed_same_interval():
     c = _counts([1, 0, 1, 0, 0], [1, 1, 1, 0, 1])
     assert risk_estimate(c, np.random.default_rng(9)) == risk_estimate(c, np.random.default_rng(9))
+
+
+def test_the_sparse_bootstrap_resamples_like_the_multinomial(monkeypatch):
+    """With many groups a replicate draws events and the rest apart; on unit weights forced through that
+    path, the intervals agree with the multinomial ones within the bootstrap's own noise."""
+    from losca.evaluation import metrics
+
+    rng = np.random.default_rng(3)
+    with_, without = rng.random(4000) < 0.03, rng.random(4000) < 0.08
+    dense = risk_estimate(_counts(with_, without), np.random.default_rng(4), 20_000)
+    monkeypatch.setattr(metrics, "MULTINOMIAL_GROUPS", 0)
+    sparse = risk_estimate(_counts(with_, without), np.random.default_rng(4), 20_000)
+    assert sparse.risk_ratio == dense.risk_ratio
+    for name in ("risk_ratio_ci", "p_nmac_with_ci", "induced_nmac_ci"):
+        for a, b in zip(getattr(sparse, name), getattr(dense, name)):
+            assert a == pytest.approx(b, rel=0.05), name

@@ -111,17 +111,27 @@ def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
 
 
 MULTINOMIAL_GROUPS = 64
-"""Up to this many groups a replicate is one multinomial draw over the groups; beyond, N encounters are
-drawn by index and counted per group (the same distribution, much faster for many groups)."""
+"""Up to this many groups a replicate is one multinomial draw over the groups. Beyond (importance weights
+make every encounter its own group), a replicate draws how many of its N encounters fall among the
+encounters with an NMAC or a LoWC in either arm (binomial), which of those (uniformly), and which of the
+others (uniformly, for the sum of weights): the same resampling of N encounters, at O(N) per replicate."""
 
 
-def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, size: int) -> np.ndarray:
+def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
+    """``size`` bootstrap replicates of the column sums of ``values`` (one row per group, ``k`` encounters each)."""
     if k.size <= MULTINOMIAL_GROUPS:
-        return rng.multinomial(n, k / n, size=size)
-    edges = np.cumsum(k)
-    out = np.empty((size, k.size), dtype=np.int64)
+        return rng.multinomial(n, k / n, size=size) @ values
+    events = np.any(values[:, [0, 1, 4, 5]] != 0.0, axis=1)
+    event_rows = np.repeat(values[events], k[events], axis=0)
+    quiet_w = np.repeat(values[~events, 3], k[~events])
+    n_events = event_rows.shape[0]
+    out = np.zeros((size, values.shape[1]))
     for r in range(size):
-        out[r] = np.bincount(np.searchsorted(edges, rng.integers(0, n, n), side="right"), minlength=k.size)
+        m = rng.binomial(n, n_events / n) if n_events else 0
+        if m:
+            out[r] = np.bincount(rng.integers(0, n_events, m), minlength=n_events) @ event_rows
+        if n - m and quiet_w.size:
+            out[r, 3] += quiet_w[rng.integers(0, quiet_w.size, n - m)].sum()
     return out
 
 
@@ -154,7 +164,7 @@ def risk_estimate(
     done = 0
     while done < n_bootstrap:
         size = min(chunk, n_bootstrap - done)
-        reps.append(_replicates(rng, n, k, size) @ values)
+        reps.append(_replicates(rng, n, k, values, size))
         done += size
     r = np.concatenate(reps)
     ra, rb, rc, rw, rla, rlb, rlc = r.T
