@@ -590,6 +590,60 @@ def compare(
 
 
 @app.command()
+def tune(
+    law: str = typer.Argument(..., help="The law to tune (see `losca laws`)."),
+    design: list[str] = typer.Option(..., "--design", help="A design spec to tune on (repeat for several); held-out specs are refused."),
+    param: list[str] = typer.Option(..., "--param", help="NAME=LOW:HIGH, a box side in the parameter's unit (repeat for several)."),
+    held_out: Optional[list[str]] = typer.Option(None, "--held-out", help="A held-out spec to report on (default: near-miss-v1, crossing-v1)."),
+    n: int = typer.Option(5000, "--n", min=1, max=10**7, help="Paired encounters per spec."),
+    points: int = typer.Option(16, "--points", min=1, max=256, help="Candidate points drawn in the box (plus the law's defaults)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws and of the candidate points."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Override every spec's sensor."),
+    max_path_ratio: float = typer.Option(1.3, "--max-path-ratio", min=1.0, max=100.0, help="Chosen point: mean extra path at most this x the paper law's."),
+    as_json: bool = typer.Option(False, "--json", help="Print every point, the choice and the held-out results as JSON."),
+) -> None:
+    """Search a law's parameters on design specs (Pareto: risk ratio against extra path); report the choice on held-out specs."""
+    from .evaluation.tuning import parse_box
+    from .evaluation.tuning import tune as run_tune
+    from .flight.sensors import sensor_profile
+
+    box = parse_box(law, param)
+    sensor_spec = sensor_profile(sensor.value) if sensor is not None else None
+    held = list(held_out) if held_out else ["near-miss-v1", "crossing-v1"]
+    with _progress(f"tune {law}", 100, as_json) as advance:
+        result = run_tune(law, box, list(design), held, n, points, seed, sensor_spec, max_path_ratio, progress=lambda f: advance(int(100 * f)))
+    if as_json:
+        _print_json(result.to_dict())
+        return
+    typer.echo(_tune_markdown(result))
+
+
+def _tune_markdown(result) -> str:
+    def f(v):
+        return "n/a" if v is None or v != v else f"{v:.4g}"
+
+    specs = list(result.reference["specs"])
+    lines = [
+        "## Design specs (" + ", ".join(specs) + ")",
+        "",
+        "| point | " + " | ".join(f"RR {s}" for s in specs) + " | RR (geometric mean) | mean extra path [m] | Pareto |",
+        "|---|" + "---|" * len(specs) + "---|---|---|",
+    ]
+    for p in [result.reference, *sorted(result.points, key=lambda q: q["risk_ratio"])]:
+        mark = "chosen" if p["law"] == result.chosen["law"] else ("yes" if p.get("pareto") else "")
+        cells = " | ".join(f(p["specs"][s]["risk_ratio"]) for s in specs)
+        lines.append(f"| `{p['law']}` | {cells} | {f(p['risk_ratio'])} | {f(p['extra_path_length_mean'])} | {mark} |")
+    lines += ["", "## Held-out specs (never tuned on)", "", "| spec | law | risk ratio [95% CI] | induced NMACs | mean extra path [m] |", "|---|---|---|---|---|"]
+    for spec, laws in result.held_out.items():
+        for label, s in laws.items():
+            ci = s["risk_ratio_ci"]
+            lines.append(f"| `{spec}` | `{label}` | {f(s['risk_ratio'])} [{f(ci[0])}, {f(ci[1])}] | {f(s['induced_nmac'])} | {f(s['extra_path_length_mean'])} |")
+    if not result.chosen["within_path_limit"]:
+        lines += ["", "No Pareto point kept the extra path within the limit; the front's lowest risk ratio is shown."]
+    return "\n".join(lines)
+
+
+@app.command()
 def sixdof(
     scenario: str = typer.Argument(..., help="Built-in scenario id or path to a TOML file."),
     aircraft: Aircraft = typer.Option(Aircraft.J3Cub, "--aircraft", help="JSBSim aircraft shipped in the wheel."),
