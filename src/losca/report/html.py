@@ -90,6 +90,17 @@ def _campaign(folder: Path, go):
         ["P(NMAC | avoidance) [95% CI]", _ci(summary["p_nmac_with"], summary["p_nmac_with_ci"])],
         ["P(NMAC | none) [95% CI]", _ci(summary["p_nmac_without"], summary["p_nmac_without_ci"])],
         ["induced NMACs [95% CI]", _ci(summary["induced_nmac"], summary["induced_nmac_ci"])],
+        *(
+            [
+                ["LoWC risk ratio [95% CI]", _ci(summary["lowc_risk_ratio"], summary["lowc_risk_ratio_ci"])],
+                ["P(LoWC | avoidance) [95% CI]", _ci(summary["p_lowc_with"], summary["p_lowc_with_ci"])],
+                ["P(LoWC | none) [95% CI]", _ci(summary["p_lowc_without"], summary["p_lowc_without_ci"])],
+                ["induced LoWCs [95% CI]", _ci(summary["induced_lowc"], summary["induced_lowc_ci"])],
+            ]
+            if "lowc_risk_ratio" in summary
+            else []
+        ),
+        ["effective sample size", summary.get("effective_sample_size")],
         ["mean time in avoidance [s]", summary["time_in_avoidance_mean"]],
         ["mean max deviation [m]", summary["max_deviation_mean"]],
         ["mean extra path [m]", summary["extra_path_length_mean"]],
@@ -136,14 +147,16 @@ def _campaign(folder: Path, go):
 def _compare(folder: Path, go):
     data = _load(folder / "compare.json")
     laws = data["laws"]
+    lowc = all("lowc_risk_ratio" in s for s in laws.values())
     rows = [
         [law, "full-info" if s["full_info"] else "LOS-only", _ci(s["risk_ratio"], s["risk_ratio_ci"]), s["induced_nmac"],
+         *([_ci(s["lowc_risk_ratio"], s["lowc_risk_ratio_ci"]), s["induced_lowc"]] if lowc else []),
          s["time_in_avoidance_mean"], s["max_deviation_mean"], s["extra_path_length_mean"]]
         for law, s in laws.items()
     ]  # fmt: skip
-    sections = [("Laws on the same draws", _table(
-        ["law", "kind", "risk ratio [95% CI]", "induced NMACs", "mean time in avoidance [s]", "mean max deviation [m]", "mean extra path [m]"], rows, "laws"
-    ))]  # fmt: skip
+    head = ["law", "kind", "risk ratio [95% CI]", "induced NMACs", *(["LoWC risk ratio [95% CI]", "induced LoWCs"] if lowc else []),
+            "mean time in avoidance [s]", "mean max deviation [m]", "mean extra path [m]"]  # fmt: skip
+    sections = [("Laws on the same draws", _table(head, rows, "laws"))]
     fig = go.Figure()
     for law, s in laws.items():
         if s["risk_ratio"] is None:
