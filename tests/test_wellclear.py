@@ -37,6 +37,7 @@ def test_every_column_of_the_no_sum_gold_file():
     ours = format_csv(alerting_rows(steps, load_configuration("DO_365B_no_SUM")))
     gold = (DAA / "DaidalusqAlerting-no_sum.csv").read_text()
     _assert_rows_match(ours, gold, range(18))
+    assert ours == gold  # the same text, byte for byte
     levels = [int(_fields(line)[4]) for line in ours.splitlines()[2:]]
     assert levels.count(2) == 30 and levels.count(3) == 64  # the gold file's counts
 
