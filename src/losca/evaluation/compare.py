@@ -2,6 +2,8 @@
 
 Draws come shard by shard from ``SeedSequence(seed, spawn_key=(j,))`` exactly as in a campaign, so the
 paper law's row equals ``losca campaign`` for the same spec, seed and N. Memory is bounded by the shard.
+Each law's ``by_obstacle_speed`` rows (risk ratios by obstacle or intruder speed) bootstrap every law from
+the same stream, so two laws that fly identically get identical rows.
 """
 
 from __future__ import annotations
@@ -115,7 +117,7 @@ def compare_laws(
             "max_deviation_mean": s.max_deviation / s.weight,
             "extra_path_length_mean": s.extra_path / s.weight,
             "by_obstacle_speed": [
-                {"low": lo, "high": hi, **risk_estimate(group, generator(seed, BOOTSTRAP_KEY, 4, k, b)).to_dict()}
+                {"low": lo, "high": hi, **risk_estimate(group, generator(seed, BOOTSTRAP_KEY, 4, b)).to_dict()}
                 for b, (group, lo, hi) in enumerate(zip(s.by_speed, spec.bins.obstacle_speed, spec.bins.obstacle_speed[1:]))
             ],
         }
