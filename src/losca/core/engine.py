@@ -226,7 +226,7 @@ def guidance(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw
     return guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def track_state(track, track_dt, t):
     """A sampled track at time ``t`` [s]: (x, y, h [m], heading [rad], horizontal speed, vertical rate
     [m/s]), exact for motion that is straight between samples (row k of ``track`` holds x, y, h at
