@@ -80,6 +80,10 @@ U_OMEGA_R = 3
 U_VO = 4
 U_OMEGA_O = 5
 
+MOTION_ARC = 0  # how hold_step moves the obstacle
+MOTION_SCHEDULE = 1
+MOTION_PLACED = 2
+
 
 @njit(cache=True)
 def scheduled_rate(t, schedule_t, schedule_w):
@@ -183,15 +187,22 @@ def heading_directions(x):
 
 
 @njit(cache=True)
-def hold_step(x, dirs, u, uav, dt):
-    """Propagate every vehicle exactly over one hold of length ``dt`` [s] with the commands ``u``.
+def hold_step(x, dirs, u, uav, t, dt, obstacle_motion, schedule_t, schedule_w):
+    """Propagate every vehicle exactly over the hold [t, t + dt] [s] with the commands ``u``.
 
-    ``dirs`` carries (cos, sin) of the three headings (see :func:`propagate_arc_dir`). Returns the new
-    state tuple (headings wrapped to (-pi, pi]) and the new ``dirs``.
+    ``dirs`` carries (cos, sin) of the three headings (see :func:`propagate_arc_dir`). The obstacle
+    moves by ``obstacle_motion``: MOTION_ARC (one arc at its commands), MOTION_SCHEDULE (its turn
+    schedule, the hold split at the schedule's instants: :func:`obstacle_hold`) or MOTION_PLACED (left
+    where it is: the caller places a tracked obstacle). Returns the new state tuple (headings wrapped to
+    (-pi, pi]) and the new ``dirs``.
     """
     s = STATE
     xr, yr, psir, cr, sr = propagate_arc_dir(x[s.x_r], x[s.y_r], x[s.psi_r], dirs[0], dirs[1], u[U_VR], u[U_OMEGA_R], dt)
-    xo, yo, psio, co, so = propagate_arc_dir(x[s.x_o], x[s.y_o], x[s.psi_o], dirs[2], dirs[3], u[U_VO], u[U_OMEGA_O], dt)
+    xo, yo, psio, co, so = x[s.x_o], x[s.y_o], x[s.psi_o], dirs[2], dirs[3]
+    if obstacle_motion == MOTION_ARC:
+        xo, yo, psio, co, so = propagate_arc_dir(xo, yo, psio, co, so, u[U_VO], u[U_OMEGA_O], dt)
+    elif obstacle_motion == MOTION_SCHEDULE:
+        xo, yo, psio, co, so = obstacle_hold(xo, yo, psio, co, so, u[U_VO], u[U_OMEGA_O], t, dt, schedule_t, schedule_w)
     xv, yv, psiv, cv, sv = x[s.x_vt], x[s.y_vt], x[s.psi_vt], dirs[4], dirs[5]
     if uav[UAV.task] == TASK_VIRTUAL_TARGET:
         xv, yv, psiv, cv, sv = propagate_arc_dir(xv, yv, psiv, cv, sv, uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)
@@ -380,6 +391,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     scheduled = kind == OBSTACLE_TURN_SCHEDULE
     tracked = kind == OBSTACLE_TRACK
     track_dt = obstacle[OBSTACLE.track_dt]
+    motion = MOTION_PLACED if tracked else (MOTION_SCHEDULE if scheduled else MOTION_ARC)
     may_coast = (
         run[RUN.coast] != 0.0
         and uav[UAV.task] != TASK_VIRTUAL_TARGET
@@ -458,12 +470,12 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                         break
             if idle:
                 span = max(1, coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change))
-        start = x
-        start_dirs = dirs
         if span > 1:
+            start = x
+            start_dirs = dirs
             if keep:
                 for k in range(1, span):
-                    mid, _ = hold_step(start, start_dirs, u, uav, k * dt)
+                    mid, _ = hold_step(start, start_dirs, u, uav, t, k * dt, motion, schedule_t, schedule_w)
                     _record_row(record, i + k, (i + k) * dt, mid, u, on, bearing, stamp)
         else:
             holds += 1
@@ -471,13 +483,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
             vx = u[U_VR] * dirs[0] - v_o * dirs[2]
             vy = u[U_VR] * dirs[1] - v_o * dirs[3]
             lowc = wcv_horizontal(-ax, -ay, vx, vy, dthr, tthr) and wcv_vertical(-dz, -vz_o, zthr, tcoa)
-        x, dirs = hold_step(x, dirs, u, uav, span * dt)
-        if scheduled:
-            xo, yo, psio, co, so = obstacle_hold(
-                start[s.x_o], start[s.y_o], start[s.psi_o], start_dirs[2], start_dirs[3], u[U_VO], u[U_OMEGA_O], t, span * dt, schedule_t, schedule_w
-            )
-            x = (x[0], x[1], x[2], xo, yo, wrap_angle(psio), x[6], x[7], x[8])
-            dirs = (dirs[0], dirs[1], co, so, dirs[4], dirs[5])
+        x, dirs = hold_step(x, dirs, u, uav, t, span * dt, motion, schedule_t, schedule_w)
         dz_next = dz
         if tracked:
             px, py, z_o, heading, _, _ = track_state(track, track_dt, (i + span) * dt)
