@@ -95,3 +95,22 @@ def test_predicates_at_their_boundaries():
     assert not chord_inside(-500.0, 100.0, 1000.0, 0.0, 10.0, 0.0, 90.0, 30.48)
     # inside horizontally for s in [0.4, 0.6], vertically for s in [0.643, 0.786]: no entry
     assert not chord_inside(-500.0, 0.0, 1000.0, 0.0, 100.0, -140.0, 100.0, 10.0)
+
+
+def test_the_detection_interval_starts_at_zero_exactly_when_the_kernels_predicate_says_violation():
+    """The alerting's intervals and the kernels' WCV predicates are one definition: on random relative
+    states, t_in = 0 if and only if WCV_TAUMOD and TCOA hold now (DO-365B en-route DWC: TTHR 35 s)."""
+    import numpy as np
+
+    from losca.wellclear import conflict_interval
+
+    config = load_configuration("DO_365B_no_SUM")
+    det = config.alerters[0].levels[1].detector
+    rng = np.random.default_rng(8)
+    agree = 0
+    for s, v in zip(rng.uniform(-3000.0, 3000.0, (3000, 3)) * [1, 1, 0.2], rng.uniform(-150.0, 150.0, (3000, 3)) * [1, 1, 0.05]):
+        now = wcv_horizontal(s[0], s[1], v[0], v[1], det.dthr, det.tthr) and wcv_vertical(s[2], v[2], det.zthr, det.tcoa)
+        t_in, _ = conflict_interval(tuple(s), tuple(v), config.lookahead_time, det)
+        assert (t_in == 0.0) == now
+        agree += now
+    assert agree > 100  # both kinds of state were drawn

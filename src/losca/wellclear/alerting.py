@@ -18,7 +18,6 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from ..core.separation import wcv_horizontal, wcv_vertical
 from .config import Configuration, Detector, WellClearError
 from .daa import Step
 
@@ -119,11 +118,6 @@ def conflict_interval(s, v, horizon: float, det: Detector) -> tuple[float, float
     if t_in < t_out and not _almost_equal(t_in, t_out):
         return t_in, t_out
     return none
-
-
-def in_violation(s, v, det: Detector) -> bool:
-    """Whether the relative state violates well clear now (WCV_TAUMOD horizontally, TCOA vertically)."""
-    return wcv_horizontal(s[0], s[1], v[0], v[1], det.dthr, det.tthr) and wcv_vertical(s[2], v[2], det.zthr, det.tcoa)
 
 
 @dataclass
