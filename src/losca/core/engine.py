@@ -407,8 +407,9 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8])
     z_o = obstacle[OBSTACLE.altitude]
     vz_o = 0.0
+    v_track = 0.0
     if tracked:
-        px, py, z_o, heading, _, vz_o = track_state(track, track_dt, 0.0)
+        px, py, z_o, heading, v_track, vz_o = track_state(track, track_dt, 0.0)
         x = (x[0], x[1], x[2], px, py, heading, x[6], x[7], x[8])
     dirs = heading_directions(x)
     keep = record.shape[0] > 0
@@ -445,8 +446,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         v_r, omega_tr = task_command(x, uav)
         v_o, omega_o = obstacle_command(x, obstacle, rate)
         if tracked:
-            _, _, _, _, v_o, vz_o = track_state(track, track_dt, t)
-            omega_o = 0.0
+            v_o, omega_o = v_track, 0.0
         on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
         dev = cross_track(x[s.x_r], x[s.y_r], path_x, path_y, path_ux, path_uy, path_radius)
@@ -486,7 +486,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         x, dirs = hold_step(x, dirs, u, uav, t, span * dt, motion, schedule_t, schedule_w)
         dz_next = dz
         if tracked:
-            px, py, z_o, heading, _, _ = track_state(track, track_dt, (i + span) * dt)
+            px, py, z_o, heading, v_track, vz_o = track_state(track, track_dt, (i + span) * dt)
             x = (x[0], x[1], x[2], px, py, heading, x[6], x[7], x[8])
             dirs = (dirs[0], dirs[1], math.cos(heading), math.sin(heading), dirs[4], dirs[5])
             dz_next = z_o - z_r

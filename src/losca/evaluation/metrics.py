@@ -120,7 +120,8 @@ others (uniformly, for the sum of weights): the same resampling of N encounters,
 def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
     """``size`` bootstrap replicates of the column sums of ``values`` (one row per group, ``k`` encounters each)."""
     if k.size <= MULTINOMIAL_GROUPS:
-        return rng.multinomial(n, k / n, size=size) @ values
+        chunk = max(1, min(size, 10_000_000 // k.size))  # bounds the (replicates x groups) count matrix
+        return np.concatenate([rng.multinomial(n, k / n, size=min(chunk, size - done)) @ values for done in range(0, size, chunk)])
     events = np.any(values[:, [0, 1, 4, 5]] != 0.0, axis=1)
     event_rows = np.repeat(values[events], k[events], axis=0)
     quiet_w = np.repeat(values[~events, 3], k[~events])
@@ -159,14 +160,7 @@ def risk_estimate(
         return RiskEstimate(0, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, nan, nan, nan, nan, confidence, 0)
     values = np.column_stack([a, b, c, w, la, lb, lc])
     totals = values.T @ k
-    reps = []
-    chunk = max(1, min(n_bootstrap, 10_000_000 // max(1, len(groups))))
-    done = 0
-    while done < n_bootstrap:
-        size = min(chunk, n_bootstrap - done)
-        reps.append(_replicates(rng, n, k, values, size))
-        done += size
-    r = np.concatenate(reps)
+    r = _replicates(rng, n, k, values, n_bootstrap)
     ra, rb, rc, rw, rla, rlb, rlc = r.T
     total_a, total_b, total_c, total_w, total_la, total_lb, total_lc = (float(v) for v in totals)
     lowc = None

@@ -211,7 +211,8 @@ def _segment(track: np.ndarray, t: float):
     return track[:, k] + f * step, step
 
 
-def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, nominal) -> dict:
+def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, own: np.ndarray, ownship: np.ndarray) -> dict:
+    """``n`` candidate encounters; ``own`` is the UAV at t_CPA, ``ownship`` at every whole second (x, y, psi, speed)."""
     e = spec.encounter
     tracks = sample_tracks(model, n, horizon, rng, conditioning=e.conditioning)
     track = np.stack([tracks.x, tracks.y, tracks.h], axis=-1)
@@ -223,7 +224,6 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, nom
     dh = at_cpa[:, 2] - h_own
     acceptance = e.vertical_miss.acceptance(dh)
     accept_v = rng.random(n) < acceptance
-    own = nominal(np.array([tcpa]))[0]
     v1 = own[3]
     vmax = np.sqrt((v1 + v2) ** 2 + rate2**2)
     relative = np.empty(n)
@@ -264,7 +264,6 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, nom
     placed[:, :, 1] = centre[:, None, 1] + sa * dx + ca * dy
     placed[:, :, 2] = track[:, :, 2]
 
-    ownship = nominal(np.arange(horizon + 1, dtype=float))
     a = placed[:, :-1, :2] - ownship[None, :-1, :2]
     b = placed[:, 1:, :2] - ownship[None, 1:, :2]
     chord = b - a
@@ -313,11 +312,13 @@ def draw_model_encounters(spec, rng: np.random.Generator, n: int, nominal) -> di
     model = model_file(spec.encounter.model)
     horizon = int(round(spec.simulation.horizon))
     parts: list[dict] = []
+    own = nominal(np.array([spec.encounter.time_to_cpa]))[0]
+    ownship = nominal(np.arange(horizon + 1, dtype=float))
     need = n
     for _ in range(MAX_ROUNDS):
         if need <= 0:
             break
-        found = _candidates(spec, model, 2 * need + 16, horizon, rng, nominal)
+        found = _candidates(spec, model, 2 * need + 16, horizon, rng, own, ownship)
         keep = np.flatnonzero(found.pop("accepted"))[:need]
         parts.append({name: value[keep] for name, value in found.items()})
         need -= keep.size
