@@ -44,7 +44,7 @@ def test_sixdof_smoke_on_a_short_horizon(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
-    """Stated tolerance: 10 % of the kinematic minimum distance (measured 242.5 m against 226.1 m)."""
+    """Stated tolerance: 10 % of the kinematic minimum distance (measured 225.2 m against 226.1 m)."""
     scenario = load_scenario("paper-scenario-1-v1")
     six = fly_sixdof(lower_scenario(scenario, obstacle_speed=18.0))
     kin = simulate(scenario, obstacle_speed=18.0)
@@ -52,21 +52,37 @@ def test_sixdof_against_kinematic_minimum_distance_at_18_mps():
     assert six.time_of_min_distance == pytest.approx(kin.time_of_min_distance, abs=5.0)
 
 
-def test_in_run_figures_show_the_paper_gains_limit_cycle():
-    """Measured on the run itself: at k = 1.1 the eta loop limit-cycles (bank +-27 deg about the
-    manoeuvre, 0.35 rad/s RMS turn-rate error), at k = 0.3 it does not; the steady-turn test says
-    neither."""
-    from losca.flight.laws import make_law
-    from losca.flight.lowering import lower_scenario
-    from losca.scenarios import load_scenario
+def test_in_run_figures_the_paper_gain_flies_without_a_limit_cycle():
+    """Measured on the run itself (scenario 1, V_o = 18 m/s, the paper's k = 1.1): bank within 3 deg of
+    its 10 s moving average after the first 10 s of avoidance (2.2 deg measured, the manoeuvre's own
+    curvature), turn-rate error 0.0075 rad/s RMS, the 6-DOF minimum distance within 1 % of the kinematic
+    one (225.2 m against 226.1 m; the goal is 10 %)."""
     from losca.sixdof import in_run_figures
 
     spec = load_scenario("paper-scenario-1-v1")
-    paper = in_run_figures(fly_sixdof(lower_scenario(spec, obstacle_speed=18.0)))
-    gentle = in_run_figures(fly_sixdof(lower_scenario(spec, obstacle_speed=18.0, law=make_law("paper", k=0.3))))
-    assert paper["bank_oscillation_amplitude"] > 20.0 and paper["turn_rate_error_rms"] > 0.2
-    assert gentle["bank_oscillation_amplitude"] < 10.0 and gentle["turn_rate_error_rms"] < 0.05
-    assert paper["avoidance_time"] > 100.0
+    six = fly_sixdof(lower_scenario(spec, obstacle_speed=18.0))
+    figures = in_run_figures(six)
+    assert figures["bank_oscillation_amplitude"] < 3.0 and figures["turn_rate_error_rms"] < 0.015
+    assert figures["avoidance_time"] > 100.0
+    assert six.min_distance == pytest.approx(simulate(spec, obstacle_speed=18.0).min_distance, rel=0.01)
+
+
+def test_eta_loop_margins_of_a_first_order_lag():
+    """L(s) = k / (s (tau s + 1)): crossover w_c = sqrt((sqrt(1 + 4 k^2 tau^2) - 1) / 2) / tau, phase margin
+    90 deg - atan(w_c tau), no -180 deg crossing (gain margin inf), 45 deg margin at k = sqrt(2) / tau."""
+    from losca.sixdof import eta_loop_margins
+
+    tau, k = 0.4, 1.1
+    w = np.geomspace(0.01, 100.0, 4001)
+    lag = 1.0 / (1j * w * tau + 1.0)
+    margins = eta_loop_margins(k, w, lag)
+    crossover = math.sqrt((math.sqrt(1.0 + 4.0 * k**2 * tau**2) - 1.0) / 2.0) / tau
+    assert margins["crossover_frequency"] == pytest.approx(crossover, rel=1e-4)
+    assert margins["phase_margin_deg"] == pytest.approx(90.0 - math.degrees(math.atan(crossover * tau)), abs=1e-3)
+    assert margins["gain_margin"] == math.inf
+    assert margins["k_max_for_45deg"] == pytest.approx(math.sqrt(2.0) / tau, rel=1e-4)
+    with pytest.raises(ParameterError, match="outside the measured frequencies"):
+        eta_loop_margins(1e4, w, lag)
 
 
 @pytest.mark.slow

@@ -701,6 +701,43 @@ def sixdof(
     console.print(f"wrote {folder / 'summary.json'}, {figure}")
 
 
+@app.command("sixdof-loop")
+def sixdof_loop(
+    k: list[float] = typer.Option([1.1], "--k", min=1e-3, max=100.0, help="Gains of the eta loop to analyse [rad/s] (repeat the flag)."),
+    aircraft: Aircraft = typer.Option(Aircraft.J3Cub, "--aircraft", help="JSBSim aircraft shipped in the wheel."),
+    speed: float = typer.Option(23.0, "--speed", min=5.0, max=100.0, help="Trimmed airspeed [m/s]."),
+    as_json: bool = typer.Option(False, "--json", help="Print the response and the margins as JSON."),
+) -> None:
+    """Loop analysis: the airframe's measured turn-rate response and the eta loop's margins for each k."""
+    import numpy as np
+
+    from .extras import require
+    from .sixdof import LOOP_FREQUENCIES, eta_loop_margins, turn_rate_response
+
+    require("jsbsim", "6-DOF runs")
+    response = turn_rate_response(LOOP_FREQUENCIES, aircraft.value, speed)
+    margins = [eta_loop_margins(gain, LOOP_FREQUENCIES, response) for gain in k]
+    result = {
+        "aircraft": aircraft.value,
+        "speed": speed,
+        "frequency": list(LOOP_FREQUENCIES),
+        "gain": np.abs(response).tolist(),
+        "phase_deg": np.degrees(np.unwrap(np.angle(response))).tolist(),
+        "margins": margins,
+    }
+    if as_json:
+        _print_json(result)
+        return
+    table = Table("w [rad/s]", "|H|", "phase [deg]", title=f"{aircraft.value} at {speed:g} m/s: commanded to achieved turn rate")
+    for w, gain, phase in zip(result["frequency"], result["gain"], result["phase_deg"]):
+        table.add_row(f"{w:.3g}", f"{gain:.3f}", f"{phase:.1f}")
+    console.print(table)
+    table = Table("k [rad/s]", "crossover [rad/s]", "phase margin [deg]", "gain margin", "k for 45 deg", title="eta loop L = k H(s) / s")
+    for m in margins:
+        table.add_row(*(f"{m[key]:.3g}" for key in ("k", "crossover_frequency", "phase_margin_deg", "gain_margin", "k_max_for_45deg")))
+    console.print(table)
+
+
 @app.command("sixdof-campaign")
 def sixdof_campaign_command(
     spec: str = typer.Argument("straight-line-v1", help="Built-in campaign id or path to a campaign TOML file."),

@@ -48,7 +48,7 @@ from .errors import LoscaError, ParameterError
 from .flight.engine import Batch
 from .flight.sim import avoidance_intervals
 
-__all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "fly_sixdof", "in_run_figures", "steady_turn_error"]
+__all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
 
 G = 9.80665
 FT = 0.3048
@@ -84,7 +84,7 @@ class AutopilotGains:
     """Inner-loop gains (SI: rad, m, s; surface commands normalised to [-1, 1])."""
 
     bank_limit: float = math.radians(35.0)
-    bank_p: float = 2.0  # aileron per rad of bank error
+    bank_p: float = 6.0  # aileron per rad of bank error
     bank_i: float = 0.3
     roll_rate_d: float = 0.15  # aileron per rad/s of roll rate
     yaw_damper: float = 1.0  # rudder per rad of sideslip (and per rad/s of yaw-rate error, scaled)
@@ -95,7 +95,7 @@ class AutopilotGains:
     pitch_rate_d: float = 0.8
     speed_p: float = 0.25  # throttle per m/s of airspeed error
     speed_i: float = 0.08
-    turn_i: float = 0.5  # turn-rate integral: corrects the coordinated-turn bank for the achieved rate
+    turn_i: float = 0.2  # course-rate integral: corrects the coordinated-turn bank for the achieved rate
 
 
 class JSBSimAircraft:
@@ -139,22 +139,31 @@ class JSBSimAircraft:
         self.speed_integral = 0.0
         self.turn_integral = 0.0
         self.bank_command = 0.0
+        self.course_rate = 0.0
 
     def _to_geodetic(self, x: float, y: float) -> tuple[float, float]:
         lat = self.lat0 + math.degrees(y / EARTH_RADIUS)
         lon = self.lon0 + math.degrees(x / (EARTH_RADIUS * math.cos(math.radians(self.lat0))))
         return lat, lon
 
+    def course(self) -> float:
+        """Direction of the horizontal velocity, ccw from east [rad]: the Dubins model's heading psi_r.
+
+        Not the body's yaw angle, which sideslip and the Dutch roll move away from the direction of flight.
+        """
+        f = self.fdm
+        return math.atan2(f["velocities/v-north-fps"], f["velocities/v-east-fps"])
+
     def state(self) -> tuple[float, float, float, float]:
-        """(x [m] east, y [m] north, heading [rad] ccw from east, true airspeed [m/s])."""
+        """(x [m] east, y [m] north, course [rad] ccw from east, true airspeed [m/s])."""
         f = self.fdm
         y = math.radians(f["position/lat-geod-deg"] - self.lat0) * EARTH_RADIUS
         x = math.radians(f["position/long-gc-deg"] - self.lon0) * EARTH_RADIUS * math.cos(math.radians(self.lat0))
-        return x, y, wrap_angle(math.pi / 2 - f["attitude/psi-rad"]), f["velocities/vt-fps"] * FT
+        return x, y, self.course(), f["velocities/vt-fps"] * FT
 
     def turn_rate(self) -> float:
-        """Achieved turn rate, ccw positive [rad/s]."""
-        return -self.fdm["velocities/psidot-rad_sec"]
+        """Achieved turn rate: the course's rate over the last JSBSim frame, ccw positive [rad/s]."""
+        return self.course_rate
 
     def bank(self) -> float:
         return self.fdm["attitude/phi-rad"]
@@ -185,18 +194,104 @@ class JSBSimAircraft:
             f["fcs/rudder-cmd-norm"] = max(-1.0, min(1.0, rudder))
             f["fcs/elevator-cmd-norm"] = max(-1.0, min(1.0, elevator))
             f["fcs/throttle-cmd-norm"] = max(0.0, min(1.0, throttle))
+            before = self.course()
             f.run()
+            self.course_rate = wrap_angle(self.course() - before) / self.dt
 
 
-def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0) -> float:
+def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0,
+                      gains: AutopilotGains = AutopilotGains()) -> float:  # fmt: skip
     """Relative steady-state error of the achieved turn rate for a constant command."""
-    craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed)
+    craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed, gains=gains)
     craft.step(turn_rate, speed, settle)
     rates = []
     for _ in range(int(measure / 0.1)):
         craft.step(turn_rate, speed, 0.1)
         rates.append(craft.turn_rate())
     return abs(float(np.mean(rates)) - turn_rate) / abs(turn_rate)
+
+
+LOOP_FREQUENCIES = tuple(float(w) for w in np.geomspace(0.1, 8.0, 20))
+"""Frequencies of the measured turn-rate response [rad/s]: 0.1 to 8 rad/s, evenly on a log scale."""
+
+
+def turn_rate_response(frequencies=LOOP_FREQUENCIES, aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, amplitude: float = 0.03,
+                       gains: AutopilotGains = AutopilotGains()) -> np.ndarray:  # fmt: skip
+    """Measured frequency response H(j w) from the commanded to the achieved turn rate (course rate).
+
+    For each frequency the trimmed aircraft is driven by ``amplitude sin(w t)`` [rad/s] about straight
+    flight; after two periods (one below 0.5 rad/s) the achieved rate's first harmonic is fitted by least
+    squares over three periods.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex H at each frequency (``abs`` the gain, ``angle`` the phase [rad]).
+    """
+    response = []
+    for w in frequencies:
+        craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed, gains=gains)
+        period = 2.0 * math.pi / w
+        settle = (2 if w > 0.5 else 1) * period
+        steps = int(round((settle + 3.0 * period) / craft.dt))
+        t = np.arange(1, steps + 1) * craft.dt
+        achieved = np.empty(steps)
+        for i in range(steps):
+            craft.step(amplitude * math.sin(w * (t[i] - craft.dt)), speed, craft.dt)
+            achieved[i] = craft.turn_rate()
+        fit = t >= settle
+        basis = np.column_stack([np.sin(w * t[fit]), np.cos(w * t[fit]), np.ones(fit.sum())])
+        in_phase, quadrature, _ = np.linalg.lstsq(basis, achieved[fit], rcond=None)[0]
+        response.append(complex(in_phase, quadrature) / amplitude)
+    return np.array(response)
+
+
+def _where_phase(frequencies, response, phase_deg: float) -> float:
+    """First frequency at which the (unwrapped) phase of H falls to ``phase_deg``, log-interpolated; NaN if never."""
+    phase = np.degrees(np.unwrap(np.angle(response)))
+    below = np.nonzero(phase <= phase_deg)[0]
+    if below.size == 0 or below[0] == 0:
+        return math.nan
+    i = below[0]
+    log_w = np.interp(phase_deg, [phase[i], phase[i - 1]], np.log([frequencies[i], frequencies[i - 1]]))
+    return float(np.exp(log_w))
+
+
+def _gain_at(frequencies, response, w: float) -> float:
+    return float(np.exp(np.interp(math.log(w), np.log(frequencies), np.log(np.abs(response)))))
+
+
+def eta_loop_margins(k: float, frequencies, response) -> dict:
+    """Margins of the linearised eta loop, Eq. (3) with omega_ca = -k eta, on the measured airframe.
+
+    eta' = omega - lambda' and omega = H(s) omega_cmd, so the loop broken at the command is
+    L(s) = k H(s) / s. Interpolated on the measured grid (log frequency).
+
+    Returns
+    -------
+    dict
+        ``crossover_frequency`` [rad/s] (|L| = 1), ``phase_margin_deg`` (180 deg + arg L there),
+        ``gain_margin`` (1 / |L| where arg L = -180 deg; inf if the phase never gets there on the grid),
+        ``k_max_for_45deg`` [rad/s]: the largest gain whose phase margin is still 45 deg.
+    """
+    w = np.asarray(frequencies, dtype=float)
+    loop = k * np.abs(response) / w
+    crossing = np.nonzero(loop <= 1.0)[0]
+    if crossing.size == 0 or crossing[0] == 0:
+        raise ParameterError(f"k = {k} puts the crossover outside the measured frequencies [{w[0]}, {w[-1]}] rad/s")
+    i = crossing[0]
+    crossover = float(np.exp(np.interp(0.0, [np.log(loop[i]), np.log(loop[i - 1])], np.log([w[i], w[i - 1]]))))
+    phase = np.degrees(np.unwrap(np.angle(response)))
+    phase_at = float(np.interp(math.log(crossover), np.log(w), phase))
+    w180 = _where_phase(w, response, -90.0)
+    w45 = _where_phase(w, response, -45.0)
+    return {
+        "k": k,
+        "crossover_frequency": crossover,
+        "phase_margin_deg": 90.0 + phase_at,
+        "gain_margin": math.inf if math.isnan(w180) else w180 / (k * _gain_at(w, response, w180)),
+        "k_max_for_45deg": math.nan if math.isnan(w45) else w45 / _gain_at(w, response, w45),
+    }
 
 
 BANK_SETTLE_S = 10.0
