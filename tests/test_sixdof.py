@@ -104,3 +104,20 @@ def test_sixdof_flies_a_noisy_sensor_and_another_law(tmp_path, monkeypatch):
     assert np.abs(result.data["omega_cmd"]).max() <= 0.2 + 1e-12
     with pytest.raises(ParameterError, match="flies LOS-only laws only"):
         fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="mvp"))
+
+
+@pytest.mark.slow
+def test_sixdof_loop_margins_of_the_j3cub(capsys):
+    """The measured airframe (J3Cub, 23 m/s): the paper's k = 1.1 crosses over near 1.2 rad/s with a phase
+    margin of 67 deg (stated: > 60) and a gain margin of 9.7 (stated: > 5); 45 deg of margin down to k = 4.7."""
+    import json
+
+    from losca.cli import main
+
+    assert main(["sixdof-loop", "--k", "1.1", "--k", "0.3", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    paper, gentle = result["margins"]
+    assert paper["crossover_frequency"] == pytest.approx(1.19, abs=0.1)
+    assert paper["phase_margin_deg"] > 60.0 and paper["gain_margin"] > 5.0
+    assert gentle["phase_margin_deg"] > paper["phase_margin_deg"] and paper["k_max_for_45deg"] > 3.0
+    assert result["gain"][0] == pytest.approx(1.0, abs=0.03)  # the slow turn follows its command

@@ -466,6 +466,7 @@ def sixdof_campaign(spec, n: int, seed: int = 0, workers: int = 2, aircraft: str
         "nmac_rate_sixdof": float(np.mean(sixdof < nmac)),
         "nmac_rate_kinematic": float(np.mean(kinematic < nmac)),
         "nmac_verdicts_differ": int(np.sum((sixdof < nmac) != (kinematic < nmac))),
+        "nmac_verdict_agreement": float(np.mean((sixdof < nmac) == (kinematic < nmac))),
         "min_distance_shift_mean": float(shift.mean()),
         "min_distance_shift_median": float(np.median(shift)),
         "min_distance_shift_p05_p95": [float(np.quantile(shift, 0.05)), float(np.quantile(shift, 0.95))],
