@@ -67,6 +67,43 @@ def test_coast_policy_dead_reckons_then_holds_heading():
     assert soon == pytest.approx(0.0, abs=1e-9) and late == 0.0
 
 
+def _sided(psi, bearings, dt=0.1, **params):
+    """Feed bearings (one per ``dt`` s) to the sided law, switched on from the first; (omega_ca, memory) after each."""
+    from losca.flight.laws import make_law
+
+    choice = make_law("sided", **params)
+    command, values, memory = choice.law.command, tuple(choice.row()), tuple(choice.law.memory.values())
+    out = []
+    for i, bearing in enumerate(bearings):
+        omega, memory = command(dt * i, psi, 23.0, bearing, dt * i, 1.0, 1.0, values, memory)
+        out.append((omega, memory))
+    return out
+
+
+def test_sided_law_keeps_the_obstacle_on_the_side_it_drifts_to():
+    k, beta = 1.1, 0.7
+    for drift, side in ((0.01, 1.0), (-0.01, -1.0)):  # 0.1 rad/s, far above the filter's noise
+        bearings = [0.5 + drift * i for i in range(6)]
+        out = _sided(0.0, bearings)
+        assert out[0][0] == 0.0 and out[0][1][1] == 0.0  # one bearing: no rate yet, heading held
+        omega, memory = out[-1]
+        assert memory[0] == side and memory[1] == 1.0
+        assert memory[4] == pytest.approx(drift / 0.1, rel=0.05)
+        predicted = memory[3]  # evaluated at the bearing's own stamp
+        eta = math.atan2(math.sin(0.0 - (predicted - side * math.pi / 2)), math.cos(0.0 - (predicted - side * math.pi / 2)))
+        assert omega == pytest.approx(-k * eta - k * side * beta, rel=1e-12)
+
+
+def test_sided_law_on_a_constant_bearing_waits_then_passes_behind_or_turns_short():
+    constant = [-1.0] * 31  # 57 deg right of the nose for 3 s: a collision course, the obstacle crossing to the left
+    out = _sided(0.0, constant, wait=2.0)
+    assert all(omega == 0.0 and memory[1] == 0.0 for omega, memory in out[:20])  # 0 to 1.9 s: heading held
+    assert out[20][1][1] == 1.0 and out[20][1][0] == 1.0  # at 2 s: obstacle kept on the left, the turn toward it
+    assert out[20][0] < 0.0  # a right turn
+    ahead = _sided(0.0, [-0.2] * 31, wait=2.0)  # 11 deg right, inside `behind` = 0.5 rad: the shorter turn, to the left
+    assert ahead[20][1][0] == -1.0 and ahead[20][0] > 0.0
+
+
 def test_full_info_baselines_on_a_head_on_collision():
     for command in (velocity_obstacle_command, mvp_command):
         omega = command(1000.0, 0.0, -20.0, 0.0, 0.0, 23.0, 150.0, 1.0, 0.2)

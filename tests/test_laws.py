@@ -44,7 +44,7 @@ def test_los_laws_cannot_read_range_or_obstacle_velocity():
         function = law.command.py_func
         assert tuple(inspect.signature(function).parameters) == SIGNATURES["los"], law.name
         assert not FORBIDDEN & set(function.__code__.co_names), law.name
-    for fn in (law_module.tangent_step, law_module.filter_bearing, law_module.paper_law):
+    for fn in (law_module.tangent_step, law_module.filter_bearing, law_module.track_bearing, law_module.paper_law):
         assert not FORBIDDEN & set(fn.py_func.__code__.co_names), fn.__name__
 
 
@@ -126,3 +126,30 @@ def test_switch_recorded_every_step(scenario1):
     t, switch = result.data["t"], result.data["switch"]
     assert np.all(switch[t < 33.0] == 0.0) and np.all(switch[t >= 33.0] == 1.0)
     assert result.avoidance_intervals == [(33.0, 300.0)]
+
+
+def test_bearing_filter_is_calibrated_on_a_noisy_drift():
+    """Bearings at 30 Hz with 0.5 deg noise, 5 s: on a rate that walks as the filter assumes, the rate error is
+    unbiased and its spread is the filter's own standard deviation (stated: within 15 %, 600 streams); on a
+    constant drift the filter is conservative (spread below its standard deviation) and resolves 0.004 rad/s."""
+    from losca.core.laws import track_bearing
+
+    sigma, walk, h, rng = math.radians(0.5), 1e-5, 1.0 / 30.0, np.random.default_rng(7)
+    for walking in (True, False):
+        errors, stds = [], []
+        for _ in range(600):
+            memory, bearing, rate = (0.0, 0.0, 0.0, 0.0, 0.0, -math.inf, 0.0), 0.3, 0.2 * rng.standard_normal()
+            for i in range(151):
+                if i:
+                    step = math.sqrt(walk * h) * rng.standard_normal() if walking else 0.0
+                    bearing += rate * h + step * h / 2.0
+                    rate += step
+                memory = track_bearing(bearing + sigma * rng.standard_normal(), i * h, *memory, sigma * sigma, walk, 0.2)
+            errors.append(memory[1] - rate)
+            stds.append(math.sqrt(memory[4]))
+        errors = np.array(errors)
+        assert abs(errors.mean()) < 3.0 * errors.std() / math.sqrt(errors.size)
+        if walking:
+            assert errors.std() == pytest.approx(np.mean(stds), rel=0.15)
+        else:
+            assert errors.std() < np.mean(stds) < 0.004

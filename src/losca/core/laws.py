@@ -71,6 +71,52 @@ def filter_bearing(bearing, stamp, last_stamp, last_bearing, rate, count, tau):
     return stamp, bearing, rate, count + 1.0
 
 
+@njit(cache=True)
+def track_bearing(bearing, stamp, lam, rate, p00, p01, p11, last_stamp, count, variance, intensity, rate_prior):
+    """Kalman filter of the bearing and its rate (a random walk in the rate) on irregular measurements.
+
+    Parameters
+    ----------
+    bearing, stamp : float
+        The latest delivered bearing [rad] and its capture time [s] (NaN or an old stamp: nothing new).
+    lam, rate, p00, p01, p11 : float
+        The estimate: bearing [rad], bearing rate [rad/s] and their covariance.
+    last_stamp, count : float
+        Capture time of the last measurement taken in [s] and how many were taken in.
+    variance : float
+        Measurement variance [rad^2].
+    intensity : float
+        Spectral density of the bearing acceleration [rad^2/s^3]: the filter's bandwidth is about
+        (intensity / (variance x rate of measurements))^(1/4).
+    rate_prior : float
+        Standard deviation of the rate before the second measurement [rad/s].
+
+    Returns
+    -------
+    tuple
+        (lam, rate, p00, p01, p11, last_stamp, count), updated.
+    """
+    if not (stamp > last_stamp) or bearing != bearing:
+        return lam, rate, p00, p01, p11, last_stamp, count
+    if count == 0.0:
+        return bearing, 0.0, variance, 0.0, rate_prior * rate_prior, stamp, 1.0
+    h = stamp - last_stamp
+    lam = wrap_angle(lam + rate * h)
+    p00 += h * (2.0 * p01 + h * p11) + intensity * h * h * h / 3.0
+    p01 += h * p11 + intensity * h * h / 2.0
+    p11 += intensity * h
+    innovation = wrap_angle(bearing - lam)
+    s = p00 + variance
+    k0 = p00 / s
+    k1 = p01 / s
+    lam = wrap_angle(lam + k0 * innovation)
+    rate += k1 * innovation
+    p11 -= k1 * p01
+    p00 *= 1.0 - k0
+    p01 *= 1.0 - k0
+    return lam, rate, p00, p01, p11, stamp, count + 1.0
+
+
 @njit(cache=True, inline="always")
 def tangent_step(t, psi_r, bearing, stamp, valid, active, memory, k, beta, boost, boost_rate, policy, side, tau):
     """The tangent-flight family: omega_ca = -k (eta_s + s beta_eff), Eq. (7) for beta = 0.
