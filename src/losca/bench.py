@@ -111,6 +111,39 @@ def _stepping(batch: Batch) -> Batch:
     return replace(batch, run=run)
 
 
+INTRUDER_COUNTS = (1, 2, 4, 8)
+
+
+def intruder_scaling(n: int = 200, seed: int = 0) -> dict:
+    """Cost of a control step against 1, 2, 4 and 8 intruders (paper law, ideal sensor, 1 core, stepping):
+    the same ``multi-intruder-v1`` draws with 8 intruders each, truncated; a least-squares line through the
+    four costs and its largest relative residual (how linear the cost is in the intruder count)."""
+    spec = load_campaign_spec("multi-intruder-v1")
+    encounter = spec.encounter.model_copy(update={"intruders": spec.encounter.intruders.model_copy(update={"low": 8, "high": 8})})
+    spec = spec.model_copy(update={"encounter": encounter})
+    full = _stepping(lower(spec, draw_encounters(spec, generator(seed, 0), 0, n), avoidance=True))
+    costs = []
+    for count in INTRUDER_COUNTS:
+        intruders = full.intruders.copy()
+        intruders[:, count - 1 :, :] = np.nan
+        batch = replace(full, intruders=intruders)
+        run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1)
+        best = math.inf
+        for _ in range(REPEATS):
+            flown, elapsed = _timed(lambda: run_batch(batch, 1))
+            best = min(best, elapsed / flown.steps.sum())
+        costs.append(best * 1e9)
+    slope, intercept = np.polyfit(INTRUDER_COUNTS, costs, 1)
+    fitted = intercept + slope * np.array(INTRUDER_COUNTS)
+    return {
+        "intruders": list(INTRUDER_COUNTS),
+        "ns_per_step": [float(c) for c in costs],
+        "fit_ns_per_intruder": float(slope),
+        "fit_ns_fixed": float(intercept),
+        "fit_max_relative_residual": float(np.max(np.abs(np.array(costs) - fitted) / np.array(costs))),
+    }
+
+
 def _timed(fn):
     start = time.perf_counter()
     value = fn()
@@ -182,5 +215,6 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         "campaign_pairs_per_s": float(n_campaign / t_campaign),
         "campaign_projected_s_for_1e6_pairs": float(1e6 * t_campaign / n_campaign),
         "control_rate_hz": float(1.0 / dt),
+        "intruder_step_cost": intruder_scaling(),
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }

@@ -367,6 +367,8 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     """
     if batch.law.law.full_info:
         raise ParameterError(f"the 6-DOF run flies LOS-only laws only (got the full-info baseline {batch.law.name!r})")
+    if batch.intruders is not None and not np.isnan(batch.intruders[0, :, 0]).all():
+        raise ParameterError("the 6-DOF run flies the obstacle alone (the encounter has further intruders)")
     row = batch.rows(slice(0, 1))
     uav, obstacle, sw, sen = (tuple(getattr(row, g)[0]) for g in ("uav", "obstacle", "switch", "sensor"))
     params = tuple(row.params[0])

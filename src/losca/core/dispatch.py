@@ -34,6 +34,7 @@ class KernelLaw:
     kind: str
     n_params: int
     memory: tuple
+    sums: bool = False
 
 
 KERNEL_LAWS: dict[str, KernelLaw] = {}
@@ -55,6 +56,14 @@ def law_parameters(key, row):
 
 def law_memory(key):
     """The law's initial memory tuple."""
+
+
+def law_memory_from_row(key, row):
+    """A memory stored as a row of floats, back as the tuple the law's command takes."""
+
+
+def law_sums(key):
+    """True for a law whose commands against several intruders are summed (else the most threatening one's applies)."""
 
 
 @overload(law_command, inline="always")
@@ -98,6 +107,27 @@ def _law_memory(key):
     if not memory:
         return lambda key: ()
     return lambda key: memory
+
+
+@overload(law_memory_from_row, inline="always")
+def _law_memory_from_row(key, row):
+    law = _resolve(key)
+    if law is None:
+        return None
+    n = len(law.memory)
+    if n == 0:
+        return lambda key, row: ()
+    return lambda key, row: to_fixed_tuple(row, n)
+
+
+@overload(law_sums, inline="always")
+def _law_sums(key):
+    law = _resolve(key)
+    if law is None:
+        return None
+    if law.sums:
+        return lambda key: True
+    return lambda key: False
 
 
 

@@ -13,15 +13,17 @@ import math
 
 import numpy as np
 from numba import literally, njit, prange
+from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from .dispatch import law_command, law_memory, law_parameters
+from .dispatch import law_command, law_memory, law_memory_from_row, law_parameters, law_sums
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
-from .laws import attacker_speed, attacker_turn_rate, saturate, tracking_speed, tracking_turn_rate
+from .laws import attacker_speed, attacker_turn_rate, saturate, track_bearing, tracking_speed, tracking_turn_rate
 from .layout import layout
+from .random import jumped
 from .sensors import SENSOR, SENSOR_MEMORY, is_ideal, queue_depth, sense
-from .separation import chord_inside, wcv_horizontal, wcv_vertical
+from .separation import chord_inside, chord_minimum, wcv_horizontal, wcv_vertical
 from .switching import DETECTION, NEVER, SWITCH, THREAT_MEMORY, TIME, threat_test, update_switch
 
 STATE = layout("State", "x_r y_r psi_r x_o y_o psi_o x_vt y_vt psi_vt")
@@ -45,6 +47,13 @@ OBSTACLE = layout("Obstacle", "kind speed speed_min speed_max turn_rate_max eta_
 """kind code; speed (static/straight/schedule), speed_min, speed_max (attacker) [m/s]; the attacker's
 turn-rate bound [rad/s] and gains; the altitude of a level obstacle [m]; a track's sample period [s]."""
 
+INTRUDER = layout("Intruder", "x y psi speed altitude")
+"""A further intruder: initial position [m] and heading [rad], its constant speed [m/s] (straight flight)
+and level altitude [m]. A row with a NaN ``x`` pads a batch whose encounters have fewer intruders."""
+
+MAX_INTRUDERS = 8
+"""The most intruders an encounter may have (the obstacle and seven further ones)."""
+
 RUN = layout(
     "Run",
     "dt coast stop_range stop_after stop_distance path_x path_y path_ux path_uy path_radius"
@@ -65,13 +74,16 @@ RECORD_COLUMNS = tuple("lambda" if name == "lam" else name for name in RECORD._f
 distance [m], the commands [rad/s], the switch, the delivered bearing [rad] and its capture time [s]."""
 
 SUMMARY = layout(
-    "Summary", "min_distance time_of_min_distance steps_on steps max_deviation path_length first_on holds extra_path nmac lowc vertical_separation"
+    "Summary",
+    "min_distance time_of_min_distance steps_on steps max_deviation path_length first_on holds extra_path nmac lowc vertical_separation"
+    " first_nmac_intruder",
 )
 """minimum (horizontal) distance [m] and its time [s]; control steps with avoidance on; steps flown (fewer
 after an early stop); maximum cross-track deviation [m]; path length [m]; first switch-on time [s] (inf:
 never); holds integrated one by one; path flown less the progress along a straight nominal path [m]
 (NaN: curved); 1 if the NMAC cylinder was entered, 1 if well clear was lost (0 where not evaluated);
-the vertical separation at the minimum distance [m]."""
+the vertical separation at the minimum distance [m]; the intruder whose NMAC cylinder was entered first
+(0: the obstacle, j: further intruder j; -1: none or not evaluated; within one hold the lowest number)."""
 
 U_VR = 0  # the commands tuple of `commands`: V_r, omega_tr, omega_ca, omega_r, V_o, omega_o
 U_OMEGA_TR = 1
@@ -321,6 +333,54 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
     return max(0, min(holds, n_steps - i))
 
 
+RANK_MEMORY = (0.0, 0.0, 0.0, 0.0, 0.0, -math.inf, 0.0)
+"""The intruder ranking's bearing filter (:func:`~losca.core.laws.track_bearing`): bearing, rate, covariance, stamp, count."""
+RANK_WALK = 1e-5
+"""Spectral density of the bearing acceleration in the ranking filter [rad^2/s^3]."""
+RANK_PRIOR = 0.2
+"""The ranking filter's rate uncertainty before a second bearing [rad/s]."""
+RANK_NOISE_FLOOR = 1e-4
+"""The ranking filter's measurement noise when the sensor has none [rad]."""
+
+
+def store(row, values):
+    """Write a tuple of floats into an array row (the per-intruder memories between steps)."""
+
+
+@overload(store, inline="always")
+def _store(row, values):
+    if len(values) == 0:
+        return lambda row, values: None
+
+    def impl(row, values):
+        for k in range(len(values)):
+            row[k] = values[k]
+
+    return impl
+
+
+@njit(cache=True, inline="always")
+def _load4(row):
+    return (row[0], row[1], row[2], row[3])
+
+
+@njit(cache=True, inline="always")
+def _load7(row):
+    return (row[0], row[1], row[2], row[3], row[4], row[5], row[6])
+
+
+@njit(cache=True, inline="always")
+def _store_sensing(row, state):
+    tracked, gimbal, bad, next_frame, head, length, bearing, stamp = state
+    row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7] = tracked, gimbal, bad, next_frame, head, length, bearing, stamp
+
+
+@njit(cache=True, inline="always")
+def _load_sensing(row):
+    """A sensor memory stored as floats, back in the layout of :data:`~losca.core.sensors.SENSOR_MEMORY`."""
+    return (row[0], row[1], row[2], row[3], int(row[4]), int(row[5]), row[6], row[7])
+
+
 @njit(cache=True)
 def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
     s = STATE
@@ -336,7 +396,10 @@ def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
 
 
 @njit(cache=True)
-def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, n_steps, switch0, seed, record, summary, final):
+def simulate_kernel(
+    law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, intruders, n_steps, switch0, seed, record, summary, final,
+    distances,
+):
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
 
     At each step t_i = i dt: the sensor delivers what it has, guidance updates the switch and the law
@@ -358,6 +421,15 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     for the cylinders; the TTHR/TCOA parts of well clear at the samples) and the sensor's vertical
     field of view. The avoidance law sees the horizontal bearing only.
 
+    Further intruders (``intruders``, straight flight at constant speed, level) each have their own bearing
+    stream in the sensor (detection, field of view, noise, dropouts, latency; the noise stream of intruder
+    j is the encounter's jumped j x 2^32 draws ahead), their own switch and their own instance of the law
+    (memory included). The law's :attr:`~losca.flight.laws.Law.intruders` rule combines the instances'
+    commands: the one whose intruder's filtered bearing rate (:func:`~losca.core.laws.track_bearing` on
+    the delivered bearings, with the sensor's noise) is smallest in magnitude among those switched on, or
+    their sum. The minimum distance, NMAC and well clear are taken over every intruder, each on its own
+    chords; the early stop waits for every intruder's range to open; no stretch is coasted.
+
     Parameters
     ----------
     law : str
@@ -372,6 +444,8 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         A turn schedule's times [s] and rates [rad/s] (NaN padded).
     track : ndarray (K, 3)
         A tracked obstacle's x, y, h [m] every OBSTACLE.track_dt from t = 0 (K >= 2; empty otherwise).
+    intruders : ndarray (J, len(INTRUDER))
+        Further intruders (J = 0: the obstacle alone).
     seed : uint64
         Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
     record : ndarray (n_steps + 1, len(RECORD)) or (0, len(RECORD))
@@ -381,6 +455,8 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         Receives the summary.
     final : ndarray (len(STATE),)
         Receives the state at the last step flown.
+    distances : ndarray (1 + J,)
+        Receives the minimum distance to the obstacle and to each further intruder [m].
     """
     dt = run[RUN.dt]
     ideal = is_ideal(sen)
@@ -436,6 +512,38 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     queue_t = np.empty(depth)
     queue_b = np.empty(depth)
     queue_s = np.empty(depth)
+    extra = intruders.shape[0]
+    sums = law_sums(law)
+    variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
+    ix = intruders[:, INTRUDER.x].copy()
+    iy = intruders[:, INTRUDER.y].copy()
+    ipsi = intruders[:, INTRUDER.psi].copy()
+    iv = intruders[:, INTRUDER.speed].copy()
+    iz = intruders[:, INTRUDER.altitude].copy()
+    icos = np.cos(ipsi)
+    isin = np.sin(ipsi)
+    iax = ix - x[s.x_r]
+    iay = iy - x[s.y_r]
+    idist = np.sqrt(iax * iax + iay * iay)
+    imin = idist.copy()
+    isense = np.empty((extra, len(SENSOR_MEMORY)))
+    irng = np.empty(extra, dtype=np.uint64)
+    iq_t = np.empty((extra, depth))
+    iq_b = np.empty((extra, depth))
+    iq_s = np.empty((extra, depth))
+    imem = np.empty((extra, len(memory)))
+    ion = np.full(extra, switch0)
+    ithreat = np.empty((extra, len(THREAT_MEMORY)))
+    ranks = np.empty((extra + 1, len(RANK_MEMORY)))
+    for j in range(extra):
+        _store_sensing(isense[j], SENSOR_MEMORY)
+        irng[j] = jumped(seed, j + 1)
+        store(imem[j], memory)
+        store(ithreat[j], THREAT_MEMORY)
+    for j in range(extra + 1):
+        store(ranks[j], RANK_MEMORY)
+    it_min = np.zeros(extra)
+    first_nmac = -1.0
     i = 0
     while True:
         t = i * dt
@@ -448,20 +556,48 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         if tracked:
             v_o, omega_o = v_track, 0.0
         on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
+        any_on = on
+        if extra > 0:
+            rank = track_bearing(bearing, stamp, *_load7(ranks[0]), variance, RANK_WALK, RANK_PRIOR)
+            store(ranks[0], rank)
+            best = abs(rank[1]) if on != 0.0 else math.inf
+            for j in range(extra):
+                state_j = (x[0], x[1], x[2], ix[j], iy[j], ipsi[j], x[6], x[7], x[8])
+                sensing_j, irng[j], bearing_j, stamp_j, _ = sense(
+                    t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], ix[j], iy[j], idist[j], iz[j] - z_r, uses_bearing, sen, ideal,
+                    _load_sensing(isense[j]), irng[j], iq_t[j], iq_b[j], iq_s[j],
+                )  # fmt: skip
+                _store_sensing(isense[j], sensing_j)
+                on_j, memory_j, threat_j, omega_j = guidance_step(
+                    law, t, state_j, v_r, iv[j], bearing_j, stamp_j, ion[j], law_memory_from_row(law, imem[j]), _load4(ithreat[j]),
+                    params, sw, omega_max,
+                )  # fmt: skip
+                ion[j] = on_j
+                store(imem[j], memory_j)
+                store(ithreat[j], threat_j)
+                rank = track_bearing(bearing_j, stamp_j, *_load7(ranks[j + 1]), variance, RANK_WALK, RANK_PRIOR)
+                store(ranks[j + 1], rank)
+                if on_j != 0.0:
+                    any_on = 1.0
+                    if sums:
+                        omega_ca += omega_j
+                    elif abs(rank[1]) < best:
+                        best = abs(rank[1])
+                        omega_ca = omega_j
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
         dev = cross_track(x[s.x_r], x[s.y_r], path_x, path_y, path_ux, path_uy, path_radius)
         if dev > max_dev:
             max_dev = dev
         if keep:
-            _record_row(record, i, t, x, u, on, bearing, stamp)
+            _record_row(record, i, t, x, u, any_on, bearing, stamp)
         if i == n_steps:
             break
-        if on != 0.0:
+        if any_on != 0.0:
             steps_on += 1
             if first_on == math.inf:
                 first_on = t
         span = 1
-        if may_coast:
+        if may_coast and extra == 0:
             next_change = math.inf
             if scheduled:
                 for k in range(schedule_t.shape[0]):
@@ -483,6 +619,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
             vx = u[U_VR] * dirs[0] - v_o * dirs[2]
             vy = u[U_VR] * dirs[1] - v_o * dirs[3]
             lowc = wcv_horizontal(-ax, -ay, vx, vy, dthr, tthr) and wcv_vertical(-dz, -vz_o, zthr, tcoa)
+        dirs_before = dirs
         x, dirs = hold_step(x, dirs, u, uav, t, span * dt, motion, schedule_t, schedule_w)
         dz_next = dz
         if tracked:
@@ -495,24 +632,49 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
         by = x[s.y_o] - x[s.y_r]
         ex = bx - ax
         ey = by - ay
-        ee = ex * ex + ey * ey
-        frac = 0.0
-        if ee > 0.0:
-            frac = min(1.0, max(0.0, -(ax * ex + ay * ey) / ee))
-        cx = ax + frac * ex
-        cy = ay + frac * ey
-        seg_d = math.sqrt(cx * cx + cy * cy)
+        seg_d, frac = chord_minimum(ax, ay, ex, ey)
         if seg_d < min_d:
             min_d = seg_d
             t_min = t + frac * span * dt
             vertical_at_min = abs(dz + frac * (dz_next - dz))
         if nmac_radius > 0.0 and not nmac:
             nmac = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, nmac_radius, nmac_height)
+            if nmac:
+                first_nmac = 0.0
         if dthr > 0.0 and not lowc:
             lowc = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, dthr, zthr)
         d_next = math.sqrt(bx * bx + by * by)
         i += span
-        if span == 1 and ((d_next > stop_range and d_next > d and t >= stop_after) or d_next < stop_distance):
+        opening = d_next > stop_range and d_next > d
+        closing_in = d_next < stop_distance
+        for j in range(extra):
+            dz_j = iz[j] - z_r
+            if sampled_wcv and not lowc:
+                vx = u[U_VR] * dirs_before[0] - iv[j] * icos[j]
+                vy = u[U_VR] * dirs_before[1] - iv[j] * isin[j]
+                lowc = wcv_horizontal(-iax[j], -iay[j], vx, vy, dthr, tthr) and wcv_vertical(-dz_j, 0.0, zthr, tcoa)
+            ix[j], iy[j], ipsi[j], icos[j], isin[j] = propagate_arc_dir(ix[j], iy[j], ipsi[j], icos[j], isin[j], iv[j], 0.0, span * dt)
+            bx_j = ix[j] - x[s.x_r]
+            by_j = iy[j] - x[s.y_r]
+            ex_j = bx_j - iax[j]
+            ey_j = by_j - iay[j]
+            seg_j, frac_j = chord_minimum(iax[j], iay[j], ex_j, ey_j)
+            if seg_j < imin[j]:
+                imin[j] = seg_j
+                it_min[j] = t + frac_j * span * dt
+            if nmac_radius > 0.0 and chord_inside(iax[j], iay[j], ex_j, ey_j, dz_j, 0.0, nmac_radius, nmac_height):
+                nmac = True
+                if first_nmac < 0.0:
+                    first_nmac = j + 1.0
+            if dthr > 0.0 and not lowc:
+                lowc = chord_inside(iax[j], iay[j], ex_j, ey_j, dz_j, 0.0, dthr, zthr)
+            next_j = math.sqrt(bx_j * bx_j + by_j * by_j)
+            opening = opening and next_j > stop_range and next_j > idist[j]
+            closing_in = closing_in or next_j < stop_distance
+            iax[j] = bx_j
+            iay[j] = by_j
+            idist[j] = next_j
+        if span == 1 and ((opening and t >= stop_after) or closing_in):
             flown = i
             if keep:
                 t_end = flown * dt
@@ -526,13 +688,20 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
                 )  # fmt: skip
                 omega_end = omega_end if on != 0.0 else 0.0
                 u = (v_r, omega_tr, omega_end, saturate(omega_tr + omega_end, -omega_max, omega_max), v_o, omega_o)
-                _record_row(record, flown, t_end, x, u, on, bearing, stamp)
+                _record_row(record, flown, t_end, x, u, any_on, bearing, stamp)
                 record[flown + 1 :, :] = np.nan
             break
         ax = bx
         ay = by
         d = d_next
         dz = dz_next
+    distances[0] = min_d
+    for j in range(extra):
+        distances[j + 1] = imin[j]
+        if imin[j] < min_d:
+            min_d = imin[j]
+            t_min = it_min[j]
+            vertical_at_min = abs(iz[j] - z_r)
     summary[SUMMARY.min_distance] = min_d
     summary[SUMMARY.time_of_min_distance] = t_min
     summary[SUMMARY.steps_on] = steps_on
@@ -544,6 +713,7 @@ def simulate_kernel(law, x0, run, uav, obstacle, sw, sen, params, memory, schedu
     summary[SUMMARY.nmac] = 1.0 if nmac else 0.0
     summary[SUMMARY.lowc] = 1.0 if lowc else 0.0
     summary[SUMMARY.vertical_separation] = vertical_at_min
+    summary[SUMMARY.first_nmac_intruder] = first_nmac
     if path_radius == 0.0:
         summary[SUMMARY.extra_path] = path - ((x[s.x_r] - x0[s.x_r]) * path_ux + (x[s.y_r] - x0[s.y_r]) * path_uy)
     else:
@@ -556,20 +726,30 @@ _N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBST
 
 
 @njit(cache=True, parallel=True)
-def simulate_batch(law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, n_steps, switch0, seeds, records, summaries, finals):
+def simulate_batch(
+    law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
+    distances,
+):
     """Fly every row with :func:`simulate_kernel`, in parallel over encounters: the one entry point.
 
     Every group argument is a 2-D array with one row per encounter (layouts as in
     :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
     ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first NaN time.
     ``track`` is (N, K, 3): tracked obstacles' samples (K = 0 when no row is tracked).
-    ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to.
+    ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``
+    (J = 0: none). ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to.
+    ``distances`` (N, 1 + J) receives the minimum distance to each intruder (NaN past a row's count).
     """
     literally(law)
     memory = law_memory(law)
     for j in prange(x0.shape[0]):
+        count = 0
+        while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
+            count += 1
+        distances[j, count + 1 :] = np.nan
         simulate_kernel(
             law, x0[j], to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE),
             to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j]), memory,
-            schedule_t[j], schedule_w[j], track[j], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
+            schedule_t[j], schedule_w[j], track[j], intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
+            distances[j, : count + 1],
         )  # fmt: skip

@@ -36,3 +36,13 @@ def next_normal(state):
     state, u1 = next_uniform(state)
     state, u2 = next_uniform(state)
     return state, math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+
+
+_JUMP = np.uint64(0x9E3779B97F4A7C15 * 2**32 % 2**64)
+
+
+@njit(cache=True)
+def jumped(state, streams):
+    """The stream ``streams`` x 2^32 draws ahead of ``state``: splitmix64's state is a counter, so the
+    streams 1, 2, ... of one seed are disjoint for runs under 2^32 draws (one per further intruder)."""
+    return np.uint64(state) + _JUMP * np.uint64(streams)

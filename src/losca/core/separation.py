@@ -63,3 +63,16 @@ def chord_inside(ax, ay, ex, ey, az, ez, radius, half_height):
         return False
     root = math.sqrt(disc)
     return max(lo, (-ae - root) / ee) <= min(hi, (-ae + root) / ee)
+
+
+@njit(cache=True, inline="always")
+def chord_minimum(ax, ay, ex, ey):
+    """Closest approach to the origin along the chord from (ax, ay) to (ax + ex, ay + ey) [m]:
+    (its distance [m], the fraction of the chord at which it falls)."""
+    ee = ex * ex + ey * ey
+    frac = 0.0
+    if ee > 0.0:
+        frac = min(1.0, max(0.0, -(ax * ex + ay * ey) / ee))
+    cx = ax + frac * ex
+    cy = ay + frac * ey
+    return math.sqrt(cx * cx + cy * cy), frac

@@ -155,6 +155,10 @@ def compute_shard(
             columns[f"nmac_{arm}"] = result.nmac
             columns[f"lowc_{arm}"] = result.lowc
             columns[f"vertical_separation_{arm}"] = result.vertical_separation
+        if draws.intruders is not None:
+            columns[f"first_nmac_intruder_{arm}"] = result.first_nmac_intruder
+            for k in range(result.min_distance_each.shape[1]):
+                columns[f"min_distance_{arm}_{k}"] = result.min_distance_each[:, k]
         if avoidance:
             columns["time_in_avoidance"] = result.time_in_avoidance
             columns["first_detection"] = result.first_detection

@@ -28,7 +28,7 @@ from ..core.geometry import wrap_angle
 from ..core.kinematics import propagate_arc
 from ..flight.engine import Batch, fly
 from ..flight.laws import LawChoice
-from ..flight.lowering import guidance_rows, initial_states, obstacle_rows, run_rows, uav_rows
+from ..flight.lowering import guidance_rows, initial_states, intruder_rows, obstacle_rows, run_rows, uav_rows
 from ..flight.sensors import SensorSpec
 from ..scenarios import load_document
 from ..scenarios.schema import AvoidanceSpec, SimulationSpec, UavSpec
@@ -53,14 +53,29 @@ __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encou
 
 
 
+class IntruderCount(Spec):
+    """How many intruders an encounter has, the obstacle included: uniform on the integers ``low`` to ``high``."""
+
+    low: int = Field(ge=1, le=K.MAX_INTRUDERS)
+    high: int = Field(ge=1, le=K.MAX_INTRUDERS)
+
+    @model_validator(mode="after")
+    def _order(self) -> IntruderCount:
+        if self.low > self.high:
+            raise ValueError(f"encounter.intruders.low must be <= encounter.intruders.high (got {self.low} > {self.high})")
+        return self
+
+
 class EncounterSpec(Spec):
-    """Distributions of the unavoided encounter's CPA parameters and of the detection range."""
+    """Distributions of the unavoided encounter's CPA parameters and of the detection range; with
+    ``intruders``, every further intruder draws its own CPA parameters from the same distributions."""
 
     time_to_cpa: Distribution
     miss_distance: Distribution
     relative_heading: Distribution
     obstacle_speed: Distribution
     detection_range: Distribution
+    intruders: IntruderCount | None = None
 
     @model_validator(mode="after")
     def _domains(self) -> EncounterSpec:
@@ -215,6 +230,8 @@ class CampaignSpec(Spec):
         else:
             if self.obstacle is None:
                 raise ValueError("obstacle: missing ([obstacle] with kind straight, random-turns or pursuer)")
+            if self.encounter.intruders is not None and self.obstacle.kind != "straight":
+                raise ValueError(f"encounter.intruders needs obstacle.kind = 'straight' (got {self.obstacle.kind!r}): further intruders fly straight")
             high = self.encounter.time_to_cpa.bounds()[1]
             if high > horizon:
                 raise ValueError(f"encounter.time_to_cpa must stay within simulation.horizon (upper bound {high:g} > {horizon:g})")
@@ -297,6 +314,9 @@ class EncounterDraws:
         Each encounter's sensor stream.
     track : ndarray (n, K, 3), optional
         Encounter-model intruders' sampled tracks [m], 1 s apart from t = 0.
+    intruders : ndarray (n, J, 4), optional
+        Further intruders' time to CPA [s], signed miss distance [m], relative heading [rad] and speed
+        [m/s], NaN past each encounter's count (``extra["intruders"]``, the obstacle included).
     extra : dict, optional
         Further per-encounter columns (encounter models: ``ownship_altitude`` [m], ``vertical_miss``
         (intruder minus UAV at t_CPA) [m], ``intruder_vertical_rate`` [m/s]).
@@ -313,6 +333,7 @@ class EncounterDraws:
     schedule_w: np.ndarray
     seeds: np.ndarray  # (n,) uint64
     track: np.ndarray | None = None
+    intruders: np.ndarray | None = None
     extra: dict | None = None
 
     COLUMNS = ("index", "time_to_cpa", "miss_distance", "relative_heading", "obstacle_speed", "detection_range", "weight")
@@ -344,7 +365,7 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
     e = spec.encounter
     tcpa = e.time_to_cpa.draw(rng, n)
     miss = e.miss_distance.draw(rng, n)
-    heading = np.vectorize(wrap_angle, otypes=[float])(e.relative_heading.draw(rng, n)) if n else np.empty(0)
+    heading = _wrapped(e.relative_heading.draw(rng, n))
     speed = e.obstacle_speed.draw(rng, n)
     radius = e.detection_range.draw(rng, n)
     behaviour = spec.obstacle
@@ -358,6 +379,17 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
         schedule_w = np.concatenate([rates, np.zeros((n, 1))], axis=1)
     else:
         schedule_t = schedule_w = np.zeros((n, 0))
+    seeds = rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64)
+    intruders, extra = None, None
+    if e.intruders is not None:
+        count = rng.integers(e.intruders.low, e.intruders.high + 1, n)
+        further = e.intruders.high - 1
+        intruders = np.column_stack(
+            [e.time_to_cpa.draw(rng, n * further), e.miss_distance.draw(rng, n * further),
+             _wrapped(e.relative_heading.draw(rng, n * further)), e.obstacle_speed.draw(rng, n * further)]
+        ).reshape(n, further, 4)  # fmt: skip
+        intruders[np.arange(further)[None, :] >= (count - 1)[:, None]] = np.nan
+        extra = {"intruders": count}
     return EncounterDraws(
         index=np.arange(first_index, first_index + n, dtype=np.int64),
         time_to_cpa=tcpa,
@@ -368,8 +400,14 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
         weight=np.ones(n),
         schedule_t=schedule_t,
         schedule_w=schedule_w,
-        seeds=rng.integers(0, np.iinfo(np.int64).max, n, dtype=np.int64).astype(np.uint64),
+        seeds=seeds,
+        intruders=intruders,
+        extra=extra,
     )
+
+
+def _wrapped(angles: np.ndarray) -> np.ndarray:
+    return np.vectorize(wrap_angle, otypes=[float])(angles) if angles.size else np.empty(0)
 
 
 def _draw_from_model(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
@@ -462,30 +500,47 @@ def lower(
         kind = K.OBSTACLE_TURN_SCHEDULE if behaviour.kind == "random-turns" else K.OBSTACLE_STRAIGHT
         obstacle = obstacle_rows(kind, n, speed=draws.obstacle_speed)
     sim = spec.simulation
+    latest_cpa = draws.time_to_cpa if draws.intruders is None else np.fmax(draws.time_to_cpa, np.nanmax(draws.intruders[:, :, 0], axis=1, initial=0.0))
     stop = {"stop_distance": sim.collision_distance}
     if sim.early_stop and behaviour.kind != "pursuer":
         last_turn = draws.schedule_t[:, -1] if draws.schedule_t.shape[1] else 0.0
-        stop.update(stop_range=draws.detection_range * avo.release_factor, stop_after=np.maximum(draws.time_to_cpa, last_turn))
+        stop.update(stop_range=draws.detection_range * avo.release_factor, stop_after=np.maximum(latest_cpa, last_turn))
+    if draws.intruders is not None:
+        stop.update(nmac=(spec.nmac_distance, np.inf))
     run = run_rows(sim.control_rate, path, n, **stop)
+    start_o, psi_o = _start_of(spec, draws.time_to_cpa, draws.miss_distance, draws.relative_heading, draws.obstacle_speed)
+    x0 = initial_states({**state, "x_o": start_o[:, 0], "y_o": start_o[:, 1], "psi_o": psi_o}, n)
+    intruders = None
+    if draws.intruders is not None:
+        tcpa, miss, heading, speed = (draws.intruders[:, :, k].ravel() for k in range(4))
+        present = ~np.isnan(tcpa)
+        xy = np.full((tcpa.size, 2), np.nan)
+        psi = np.full(tcpa.size, np.nan)
+        xy[present], psi[present] = _start_of(spec, tcpa[present], miss[present], heading[present], speed[present])
+        shape = draws.intruders.shape[:2]
+        intruders = intruder_rows(xy[:, 0].reshape(shape), xy[:, 1].reshape(shape), psi.reshape(shape), speed.reshape(shape), obstacle[:, K.OBSTACLE.altitude, None])
+    return Batch(
+        guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
+        draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds, intruders=intruders,
+    )
 
-    at_cpa = nominal_states(spec, draws.time_to_cpa)
+
+def _start_of(spec: CampaignSpec, tcpa: np.ndarray, miss: np.ndarray, relative_heading: np.ndarray, speed: np.ndarray):
+    """Initial positions (n, 2) [m] and headings [rad] of straight intruders whose unavoided CPA with the UAV's
+    nominal track is at ``tcpa`` [s] with signed ``miss`` [m] (+: on the left of the relative velocity)."""
+    at_cpa = nominal_states(spec, tcpa)
     psi_r = at_cpa[:, 2]
     v_r = at_cpa[:, 3:4] * np.column_stack([np.cos(psi_r), np.sin(psi_r)])
-    psi_o = np.vectorize(wrap_angle, otypes=[float])(psi_r + draws.relative_heading) if n else np.empty(0)
-    v_o = draws.obstacle_speed[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
+    psi_o = _wrapped(psi_r + relative_heading)
+    v_o = speed[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
     rel = v_o - v_r
     norm = np.hypot(rel[:, 0], rel[:, 1])
     parallel = norm < 1e-9
     rel[parallel] = v_r[parallel]
     norm = np.where(parallel, np.hypot(rel[:, 0], rel[:, 1]), norm)
     left = np.column_stack([-rel[:, 1], rel[:, 0]]) / np.where(norm > 0, norm, 1.0)[:, None]
-    at_cpa_o = at_cpa[:, :2] + draws.miss_distance[:, None] * left
-    start_o = at_cpa_o - v_o * draws.time_to_cpa[:, None]
-    x0 = initial_states({**state, "x_o": start_o[:, 0], "y_o": start_o[:, 1], "psi_o": psi_o}, n)
-    return Batch(
-        guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
-        draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds,
-    )
+    at_cpa_o = at_cpa[:, :2] + miss[:, None] * left
+    return at_cpa_o - v_o * tcpa[:, None], psi_o
 
 
 def _lower_model(spec: CampaignSpec, draws: EncounterDraws, uav: np.ndarray, state: dict, path: dict, guidance) -> Batch:

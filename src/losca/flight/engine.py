@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from ..core.dispatch import specialisation
-from ..core.engine import RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
+from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
 from ..errors import ParameterError
 from .laws import LawChoice
 
@@ -49,6 +49,9 @@ class Batch:
         Each encounter's sensor stream.
     track : ndarray (N, K, 3), optional
         Tracked obstacles' x, y, h [m] every OBSTACLE.track_dt from t = 0 (None: no tracked obstacle).
+    intruders : ndarray (N, J, len(INTRUDER)), optional
+        Further intruders (layout :data:`~losca.core.engine.INTRUDER`), a row's up to the first NaN ``x``
+        (None: the obstacle alone).
     """
 
     law: LawChoice
@@ -64,6 +67,7 @@ class Batch:
     n_steps: int
     seeds: np.ndarray
     track: np.ndarray | None = None
+    intruders: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.x0.shape[0]
@@ -83,7 +87,7 @@ class Batch:
         return self.run[:, RUN.dt]
 
 
-_ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "schedule_t", "schedule_w", "seeds", "track")
+_ROW_FIELDS = ("x0", "run", "uav", "obstacle", "switch", "sensor", "params", "schedule_t", "schedule_w", "seeds", "track", "intruders")
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,11 +102,14 @@ class Flown:
         The state at the last step flown [m, rad].
     records : ndarray (N, n_steps + 1, len(RECORD)) or None
         Time series when asked for (columns :data:`~losca.core.engine.RECORD_COLUMNS`).
+    distances : ndarray (N, 1 + J)
+        Minimum distance to the obstacle and to each further intruder [m] (NaN past a row's count).
     """
 
     summaries: np.ndarray
     finals: np.ndarray
     records: np.ndarray | None
+    distances: np.ndarray
 
     def series(self, j: int = 0) -> dict[str, np.ndarray]:
         """Encounter ``j``'s recorded time series by column name, up to the last step flown."""
@@ -140,6 +147,8 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     summaries = np.empty((n, len(SUMMARY)))
     finals = np.empty((n, len(STATE)))
     records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))
+    intruders = np.zeros((n, 0, len(INTRUDER))) if batch.intruders is None else np.ascontiguousarray(batch.intruders, dtype=np.float64)
+    distances = np.empty((n, 1 + intruders.shape[1]))
     arguments = (
         batch.law.key,
         *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
@@ -147,12 +156,14 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         np.ascontiguousarray(batch.schedule_t, dtype=np.float64).reshape(n, -1),
         np.ascontiguousarray(batch.schedule_w, dtype=np.float64).reshape(n, -1),
         np.zeros((n, 0, 3)) if batch.track is None else np.ascontiguousarray(batch.track, dtype=np.float64).reshape(n, -1, 3),
+        intruders.reshape(n, -1, len(INTRUDER)),
         int(batch.n_steps),
         np.zeros(n),
         np.ascontiguousarray(batch.seeds, dtype=np.uint64),
         records,
         summaries,
         finals,
+        distances,
     )
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
@@ -160,7 +171,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         specialisation(simulate_batch, batch.law.key, *arguments)(*arguments)
     finally:
         numba.set_num_threads(previous)
-    return Flown(summaries, finals, records if record else None)
+    return Flown(summaries, finals, records if record else None, distances)
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,6 +202,11 @@ class BatchSummary:
         Whether the NMAC cylinder was entered and well clear lost (False where not evaluated).
     vertical_separation : ndarray
         Vertical separation at the minimum distance [m].
+    min_distance_each : ndarray (N, 1 + J)
+        Minimum distance to the obstacle (column 0) and to each further intruder [m] (NaN past a row's count).
+    first_nmac_intruder : ndarray of int
+        The intruder whose NMAC cylinder was entered first (0: the obstacle; -1: none, or the spec does
+        not evaluate the cylinder).
     """
 
     min_distance: np.ndarray
@@ -205,6 +221,8 @@ class BatchSummary:
     nmac: np.ndarray
     lowc: np.ndarray
     vertical_separation: np.ndarray
+    min_distance_each: np.ndarray
+    first_nmac_intruder: np.ndarray
 
 
 def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
@@ -221,7 +239,8 @@ def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
     -------
     BatchSummary
     """
-    s = fly(batch, threads).summaries
+    flown = fly(batch, threads)
+    s = flown.summaries
     dt = batch.dt
     steps = s[:, SUMMARY.steps]
     return BatchSummary(
@@ -237,4 +256,6 @@ def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
         nmac=s[:, SUMMARY.nmac] != 0.0,
         lowc=s[:, SUMMARY.lowc] != 0.0,
         vertical_separation=s[:, SUMMARY.vertical_separation].copy(),
+        min_distance_each=flown.distances,
+        first_nmac_intruder=s[:, SUMMARY.first_nmac_intruder].astype(np.int64),
     )

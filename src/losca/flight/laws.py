@@ -104,6 +104,11 @@ class Law:
         Whether the command, evaluated from its initial memory on the exact current bearing at every
         instant, is the law's continuous-time form (what the continuous reference integrates); a
         callable decides from the parameter values.
+    intruders : {"most-threatening", "sum"}
+        Against several intruders every intruder has its own instance of the law (its own memory and
+        switch); "most-threatening" applies the command of the instance whose intruder's filtered
+        bearing rate is smallest in magnitude among those switched on, "sum" the sum of every instance's
+        command (as BlueSky's MVP sums resolutions).
     """
 
     name: str
@@ -113,6 +118,7 @@ class Law:
     params: dict[str, Param] = field(default_factory=dict)
     memory: dict[str, float] = field(default_factory=dict)
     continuous: bool | Callable[[dict], bool] = False
+    intruders: str = "most-threatening"
 
     @property
     def full_info(self) -> bool:
@@ -128,7 +134,9 @@ class Law:
             source = inspect.getsource(module) if module is not None else inspect.getsource(function)
         except (OSError, TypeError):
             source = repr(function.__code__.co_code) + repr(function.__code__.co_consts)
-        text = "\n".join([self.name, self.kind, function.__qualname__, source, repr(tuple(self.params)), repr(self.memory), __version__])
+        text = "\n".join(
+            [self.name, self.kind, function.__qualname__, source, repr(tuple(self.params)), repr(self.memory), self.intruders, __version__]
+        )
         return f"{self.name}@{hashlib.sha256(text.encode()).hexdigest()[:16]}"
 
     def to_dict(self) -> dict:
@@ -143,8 +151,12 @@ class Law:
                 for k, v in self.params.items()
             },
             "memory": dict(self.memory),
+            "intruders": self.intruders,
         }
 
+
+INTRUDER_RULES = ("most-threatening", "sum")
+"""How a law's commands against several intruders combine (:attr:`Law.intruders`)."""
 
 _REGISTRY: dict[str, Law] = {}
 _LOADED = False
@@ -163,6 +175,8 @@ def _check(law: Law) -> None:
         raise ScenarioError(
             f"law {law.name}: a {law.kind!r} command takes ({', '.join(SIGNATURES[law.kind])}) (got ({', '.join(names)}))"
         )
+    if law.intruders not in INTRUDER_RULES:
+        raise ScenarioError(f"law {law.name}: intruders must be one of {', '.join(INTRUDER_RULES)} (got {law.intruders!r})")
     for name, spec in law.params.items():
         if not spec.choices and (spec.low is None or spec.high is None or not spec.low <= spec.default <= spec.high):
             raise ScenarioError(f"law {law.name}.{name}: a numeric parameter needs low <= default <= high")
@@ -190,7 +204,9 @@ def register_law(law: Law, *, replace: bool = False) -> Law:
     if law.name in _REGISTRY and not replace and _REGISTRY[law.name] is not law:
         raise ScenarioError(f"a law named {law.name!r} is registered already; pass replace=True to replace it")
     _REGISTRY[law.name] = law
-    KERNEL_LAWS[law.key] = KernelLaw(law.command, law.kind, len(law.params), tuple(float(v) for v in law.memory.values()))
+    KERNEL_LAWS[law.key] = KernelLaw(
+        law.command, law.kind, len(law.params), tuple(float(v) for v in law.memory.values()), law.intruders == "sum"
+    )
     return law
 
 

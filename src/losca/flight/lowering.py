@@ -188,6 +188,24 @@ def guidance_rows(
     )
 
 
+def intruder_rows(x, y, psi, speed, altitude=0.0) -> np.ndarray:
+    """Further intruders' rows (layout :data:`~losca.core.engine.INTRUDER`), shape (N, J, len(INTRUDER)).
+
+    Parameters
+    ----------
+    x, y, psi, speed : ndarray (N, J)
+        Initial positions [m], headings [rad] and speeds [m/s]; NaN ``x`` pads an encounter with fewer.
+    altitude : float or ndarray (N, J)
+        Level altitudes [m].
+    """
+    x = np.asarray(x, dtype=float)
+    rows = np.empty((*x.shape, len(K.INTRUDER)))
+    fields = {"x": x, "y": y, "psi": psi, "speed": speed, "altitude": altitude}
+    for name, value in fields.items():
+        rows[..., getattr(K.INTRUDER, name)] = value
+    return rows
+
+
 def obstacle_rows(
     kind: float, n: int, *, speed=0.0, speed_min=0.0, speed_max=0.0, turn_rate_max=0.0, eta_v=0.0, eta_omega=0.0, altitude=0.0, track_dt=0.0
 ) -> np.ndarray:
@@ -291,9 +309,17 @@ def lower_scenario(
         schedule_w = np.array([[e.turn_rate for e in obstacle.schedule]])
     else:
         schedule_t = schedule_w = np.zeros((1, 0))
+    intruders = None
+    if scenario.intruders:
+        further = scenario.intruders
+        intruders = intruder_rows(
+            [[i.x for i in further]], [[i.y for i in further]], [[i.heading for i in further]], [[i.speed for i in further]],
+            rows[0, K.OBSTACLE.altitude],
+        )  # fmt: skip
     batch = Batch(
         guidance.law, initial_states(state, 1), run, uav, rows, guidance.switch, guidance.sensor, guidance.params,
         schedule_t, schedule_w, round(scenario.simulation.horizon * scenario.simulation.control_rate), np.zeros(1, dtype=np.uint64),
+        intruders=intruders,
     )  # fmt: skip
     return _place_obstacle(scenario, batch, speed)
 

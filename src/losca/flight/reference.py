@@ -105,6 +105,8 @@ def simulate_reference(batch: Batch, *, rtol: float = 1e-11, atol: float = 1e-9,
         Piecewise dense output [m, rad].
     """
     batch = batch.rows(slice(0, 1))
+    if batch.intruders is not None and not np.isnan(batch.intruders[0, :, 0]).all():
+        raise ParameterError("the continuous reference flies the obstacle alone (the batch has further intruders)")
     sw_row = tuple(batch.switch[0])
     horizon = batch.n_steps * float(batch.run[0, RUN.dt])
     breaks = {horizon}

@@ -63,6 +63,8 @@ class SimulationResult:
         Its time [s].
     avoidance_intervals : list of (float, float)
         Maximal intervals with the switch on [s].
+    min_distance_each : list of float
+        Minimum distance to the obstacle and to each further intruder [m] (``min_distance`` is the smallest).
     """
 
     scenario_id: str
@@ -75,6 +77,7 @@ class SimulationResult:
     min_distance: float
     time_of_min_distance: float
     avoidance_intervals: list[tuple[float, float]] = field(default_factory=list)
+    min_distance_each: list[float] = field(default_factory=list)
 
     def summary(self) -> dict:
         """JSON-ready summary (SI units)."""
@@ -89,6 +92,7 @@ class SimulationResult:
             "safety_distance": self.safety_distance,
             "safety_distance_kept": self.min_distance >= self.safety_distance,
             "avoidance_intervals": [list(iv) for iv in self.avoidance_intervals],
+            **({"min_distance_each": self.min_distance_each} if len(self.min_distance_each) > 1 else {}),
         }
 
     def write(self, out_dir: Path, fmt: str = "csv") -> list[Path]:
@@ -132,7 +136,8 @@ def simulate(
         The time series and its summary (SI units).
     """
     batch = lower_scenario(scenario, obstacle_speed=obstacle_speed, avoidance=avoidance, law=law, sensor=sensor)
-    data, summary = fly_single(batch)
+    flown = fly(batch, threads=1, record=True)
+    data, summary = flown.series(0), flown.summaries[0]
     sensor_name = sensor if isinstance(sensor, str) else (sensor.name if sensor is not None else scenario.avoidance.sensor_spec.name)
     return SimulationResult(
         scenario_id=scenario.id,
@@ -145,6 +150,7 @@ def simulate(
         min_distance=float(summary[SUMMARY.min_distance]),
         time_of_min_distance=float(summary[SUMMARY.time_of_min_distance]),
         avoidance_intervals=avoidance_intervals(data["t"], data["switch"]),
+        min_distance_each=[float(d) for d in flown.distances[0]],
     )
 
 

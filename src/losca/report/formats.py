@@ -52,7 +52,7 @@ def _type(annotation) -> str:
     text = re.sub(r"losca\.[\w.]+\.", "", text)
     text = re.sub(r"Annotated\[(\w+), [^\]]*\]", r"\1", text)
     text = text.replace("NoneType", "None").replace("<class '", "").replace("'>", "")
-    return text
+    return text.replace(" | ", " or ")
 
 
 def _constraints(field) -> str:

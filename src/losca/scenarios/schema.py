@@ -261,6 +261,15 @@ class AvoidanceSpec(Spec):
         return sensor_profile(self.sensor)
 
 
+class IntruderSpec(Spec):
+    """A further intruder: straight flight at constant speed from (x, y) with ``heading``, level at the obstacle's altitude."""
+
+    x: Coordinate
+    y: Coordinate
+    heading: Angle = 0.0
+    speed: Speed
+
+
 class ScenarioAvoidance(AvoidanceSpec):
     """A scenario's avoidance: the common block plus the switch (by time, or by detection)."""
 
@@ -268,7 +277,7 @@ class ScenarioAvoidance(AvoidanceSpec):
 
 
 class Scenario(Spec):
-    """One encounter: simulation settings, UAV, obstacle, avoidance."""
+    """One encounter: simulation settings, UAV, obstacle, further intruders (``[[intruders]]``, up to 7), avoidance."""
 
     id: str = Field(pattern=r"^[a-z0-9][a-z0-9-]*-v[0-9]+$")
     title: str = ""
@@ -277,6 +286,7 @@ class Scenario(Spec):
     simulation: SimulationSpec
     uav: UavSpec
     obstacle: ObstacleSpec
+    intruders: list[IntruderSpec] = Field(default=[], max_length=7)
     avoidance: ScenarioAvoidance
 
     @model_validator(mode="after")
