@@ -18,7 +18,7 @@ Both return ``(omega_ca [rad/s], new memory)``.
 import math
 from dataclasses import dataclass
 
-from numba import types
+from numba import typeof, types
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
@@ -133,14 +133,17 @@ def _law_sums(key):
 
 def specialisation(dispatcher, key: str, *args):
     """The compiled entry point of ``dispatcher`` for the literal law key ``key``, compiled on ``args``
-    (the full argument list, ``key`` first) if need be.
+    (the full argument list, ``key`` first) if need be; among several (one per type of the other
+    arguments), the one compiled for ``args``' types.
 
     Python loops that call a kernel every step (the 6-DOF loop) call this entry point instead of the
     dispatcher: numba's literal dispatch costs about 19 ms a call from Python, the entry point 1 us.
     """
-    literal = types.literal(key)
-    for signature, compiled in dispatcher.overloads.items():
-        if signature[0] == literal:
-            return compiled.entry_point
-    dispatcher(*args)
-    return specialisation(dispatcher, key, *args)
+    wanted = (types.literal(key), *(typeof(a) for a in args[1:]))
+    for attempt in range(2):
+        for signature, compiled in dispatcher.overloads.items():
+            if tuple(signature) == wanted:
+                return compiled.entry_point
+        if attempt == 0:
+            dispatcher(*args)
+    raise RuntimeError(f"no compiled {dispatcher.__name__} for the argument types {wanted}")

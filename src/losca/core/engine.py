@@ -381,6 +381,118 @@ def _load_sensing(row):
     return (row[0], row[1], row[2], row[3], int(row[4]), int(row[5]), row[6], row[7])
 
 
+FURTHER = layout("Further", "x y psi cos sin speed altitude ax ay dist min t_min on")
+"""A further intruder's state between steps: position [m], heading [rad] with its (cos, sin), speed [m/s],
+altitude [m], relative position to the UAV [m] and range [m] at the last step, the minimum distance [m]
+and its time [s], its switch; then its threat filter, ranking filter, sensor memory and law memory."""
+_THREAT = len(FURTHER)
+_RANK = _THREAT + len(THREAT_MEMORY)
+_SENSING = _RANK + len(RANK_MEMORY)
+_MEMORY = _SENSING + len(SENSOR_MEMORY)
+
+
+@njit(cache=True)
+def further_start(intruders, x_r, y_r, seed, switch0, memory, depth):
+    """The further intruders' state rows at t = 0 (layout :data:`FURTHER`, then the filters and memories),
+    their noise streams, latency queues (J, 3, depth) and the obstacle's ranking filter."""
+    extra = intruders.shape[0]
+    further = np.empty((extra, _MEMORY + len(memory)))
+    rngs = np.empty(extra, dtype=np.uint64)
+    for j in range(extra):
+        row = further[j]
+        row[FURTHER.x], row[FURTHER.y], row[FURTHER.psi] = intruders[j, INTRUDER.x], intruders[j, INTRUDER.y], intruders[j, INTRUDER.psi]
+        row[FURTHER.cos], row[FURTHER.sin] = math.cos(row[FURTHER.psi]), math.sin(row[FURTHER.psi])
+        row[FURTHER.speed], row[FURTHER.altitude] = intruders[j, INTRUDER.speed], intruders[j, INTRUDER.altitude]
+        row[FURTHER.ax], row[FURTHER.ay] = row[FURTHER.x] - x_r, row[FURTHER.y] - y_r
+        row[FURTHER.dist] = math.sqrt(row[FURTHER.ax] ** 2 + row[FURTHER.ay] ** 2)
+        row[FURTHER.min], row[FURTHER.t_min], row[FURTHER.on] = row[FURTHER.dist], 0.0, switch0
+        store(row[_THREAT:_RANK], THREAT_MEMORY)
+        store(row[_RANK:_SENSING], RANK_MEMORY)
+        _store_sensing(row[_SENSING:_MEMORY], SENSOR_MEMORY)
+        store(row[_MEMORY:], memory)
+        rngs[j] = jumped(seed, j + 1)
+    primary_rank = np.empty(len(RANK_MEMORY))
+    store(primary_rank, RANK_MEMORY)
+    return further, rngs, np.empty((extra, 3, depth)), primary_rank
+
+
+@njit(cache=True)
+def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary_rank, params, sw, sen, ideal, uses_bearing,
+                     z_r, variance, omega_max):  # fmt: skip
+    """One control step of the further intruders' sensing and guidance, and the law's intruders rule.
+
+    ``on``, ``omega_ca``: the obstacle's instance (switch, command). Returns (omega_ca [rad/s], whether
+    any instance is switched on)."""
+    s = STATE
+    rank = track_bearing(bearing, stamp, *_load7(primary_rank), variance, RANK_WALK, RANK_PRIOR)
+    store(primary_rank, rank)
+    best = abs(rank[1]) if on != 0.0 else math.inf
+    any_on = on
+    for j in range(further.shape[0]):
+        row = further[j]
+        xj, yj = row[FURTHER.x], row[FURTHER.y]
+        sensing, rngs[j], bearing_j, stamp_j, _ = sense(
+            t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], xj, yj, row[FURTHER.dist], row[FURTHER.altitude] - z_r, uses_bearing, sen, ideal,
+            _load_sensing(row[_SENSING:_MEMORY]), rngs[j], queues[j, 0], queues[j, 1], queues[j, 2],
+        )  # fmt: skip
+        _store_sensing(row[_SENSING:_MEMORY], sensing)
+        state_j = (x[0], x[1], x[2], xj, yj, row[FURTHER.psi], x[6], x[7], x[8])
+        on_j, memory_j, threat_j, omega_j = guidance_step(
+            law, t, state_j, v_r, row[FURTHER.speed], bearing_j, stamp_j, row[FURTHER.on], law_memory_from_row(law, row[_MEMORY:]),
+            _load4(row[_THREAT:_RANK]), params, sw, omega_max,
+        )  # fmt: skip
+        row[FURTHER.on] = on_j
+        store(row[_MEMORY:], memory_j)
+        store(row[_THREAT:_RANK], threat_j)
+        rank = track_bearing(bearing_j, stamp_j, *_load7(row[_RANK:_SENSING]), variance, RANK_WALK, RANK_PRIOR)
+        store(row[_RANK:_SENSING], rank)
+        if on_j != 0.0:
+            any_on = 1.0
+            if law_sums(law):
+                omega_ca += omega_j
+            elif abs(rank[1]) < best:
+                best = abs(rank[1])
+                omega_ca = omega_j
+    return omega_ca, any_on
+
+
+@njit(cache=True)
+def further_separation(t, span, x_r, y_r, v_r, c_r, s_r, further, z_r, nmac_radius, nmac_height, dthr, zthr, tthr, tcoa, sampled_wcv,
+                       stop_range, stop_distance, nmac, lowc, first_nmac, opening, closing_in):  # fmt: skip
+    """The further intruders over the hold [t, t + span]: their straight flight, each one's chord minimum,
+    NMAC and well clear, and the early stop's conditions. ``x_r``, ``y_r``: the UAV after the hold; ``c_r``,
+    ``s_r``: its heading's (cos, sin) before. Returns (nmac, lowc, first_nmac, opening, closing_in)."""
+    for j in range(further.shape[0]):
+        row = further[j]
+        dz = row[FURTHER.altitude] - z_r
+        ax, ay = row[FURTHER.ax], row[FURTHER.ay]
+        if sampled_wcv and not lowc:
+            vx = v_r * c_r - row[FURTHER.speed] * row[FURTHER.cos]
+            vy = v_r * s_r - row[FURTHER.speed] * row[FURTHER.sin]
+            lowc = wcv_horizontal(-ax, -ay, vx, vy, dthr, tthr) and wcv_vertical(-dz, 0.0, zthr, tcoa)
+        xj, yj, psij, cj, sj = propagate_arc_dir(
+            row[FURTHER.x], row[FURTHER.y], row[FURTHER.psi], row[FURTHER.cos], row[FURTHER.sin], row[FURTHER.speed], 0.0, span
+        )
+        row[FURTHER.x], row[FURTHER.y], row[FURTHER.psi], row[FURTHER.cos], row[FURTHER.sin] = xj, yj, psij, cj, sj
+        bx, by = xj - x_r, yj - y_r
+        ex, ey = bx - ax, by - ay
+        segment, frac = chord_minimum(ax, ay, ex, ey)
+        if segment < row[FURTHER.min]:
+            row[FURTHER.min] = segment
+            row[FURTHER.t_min] = t + frac * span
+        if nmac_radius > 0.0 and chord_inside(ax, ay, ex, ey, dz, 0.0, nmac_radius, nmac_height):
+            nmac = True
+            if first_nmac < 0.0:
+                first_nmac = j + 1.0
+        if dthr > 0.0 and not lowc:
+            lowc = chord_inside(ax, ay, ex, ey, dz, 0.0, dthr, zthr)
+        d_next = math.sqrt(bx * bx + by * by)
+        opening = opening and d_next > stop_range and d_next > row[FURTHER.dist]
+        closing_in = closing_in or d_next < stop_distance
+        row[FURTHER.ax], row[FURTHER.ay], row[FURTHER.dist] = bx, by, d_next
+    return nmac, lowc, first_nmac, opening, closing_in
+
+
 @njit(cache=True)
 def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
     s = STATE
@@ -444,8 +556,9 @@ def simulate_kernel(
         A turn schedule's times [s] and rates [rad/s] (NaN padded).
     track : ndarray (K, 3)
         A tracked obstacle's x, y, h [m] every OBSTACLE.track_dt from t = 0 (K >= 2; empty otherwise).
-    intruders : ndarray (J, len(INTRUDER))
-        Further intruders (J = 0: the obstacle alone).
+    intruders : ndarray (J, len(INTRUDER)) or None
+        Further intruders; None compiles a kernel without their code (every single-intruder batch: the
+        smaller compilation).
     seed : uint64
         Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
     record : ndarray (n_steps + 1, len(RECORD)) or (0, len(RECORD))
@@ -512,37 +625,11 @@ def simulate_kernel(
     queue_t = np.empty(depth)
     queue_b = np.empty(depth)
     queue_s = np.empty(depth)
-    extra = intruders.shape[0]
-    sums = law_sums(law)
-    variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
-    ix = intruders[:, INTRUDER.x].copy()
-    iy = intruders[:, INTRUDER.y].copy()
-    ipsi = intruders[:, INTRUDER.psi].copy()
-    iv = intruders[:, INTRUDER.speed].copy()
-    iz = intruders[:, INTRUDER.altitude].copy()
-    icos = np.cos(ipsi)
-    isin = np.sin(ipsi)
-    iax = ix - x[s.x_r]
-    iay = iy - x[s.y_r]
-    idist = np.sqrt(iax * iax + iay * iay)
-    imin = idist.copy()
-    isense = np.empty((extra, len(SENSOR_MEMORY)))
-    irng = np.empty(extra, dtype=np.uint64)
-    iq_t = np.empty((extra, depth))
-    iq_b = np.empty((extra, depth))
-    iq_s = np.empty((extra, depth))
-    imem = np.empty((extra, len(memory)))
-    ion = np.full(extra, switch0)
-    ithreat = np.empty((extra, len(THREAT_MEMORY)))
-    ranks = np.empty((extra + 1, len(RANK_MEMORY)))
-    for j in range(extra):
-        _store_sensing(isense[j], SENSOR_MEMORY)
-        irng[j] = jumped(seed, j + 1)
-        store(imem[j], memory)
-        store(ithreat[j], THREAT_MEMORY)
-    for j in range(extra + 1):
-        store(ranks[j], RANK_MEMORY)
-    it_min = np.zeros(extra)
+    extra = 0
+    if intruders is not None:
+        extra = intruders.shape[0]
+        variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
+        further, rngs, queues, primary_rank = further_start(intruders, x[s.x_r], x[s.y_r], seed, switch0, memory, depth)
     first_nmac = -1.0
     i = 0
     while True:
@@ -557,33 +644,12 @@ def simulate_kernel(
             v_o, omega_o = v_track, 0.0
         on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
         any_on = on
-        if extra > 0:
-            rank = track_bearing(bearing, stamp, *_load7(ranks[0]), variance, RANK_WALK, RANK_PRIOR)
-            store(ranks[0], rank)
-            best = abs(rank[1]) if on != 0.0 else math.inf
-            for j in range(extra):
-                state_j = (x[0], x[1], x[2], ix[j], iy[j], ipsi[j], x[6], x[7], x[8])
-                sensing_j, irng[j], bearing_j, stamp_j, _ = sense(
-                    t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], ix[j], iy[j], idist[j], iz[j] - z_r, uses_bearing, sen, ideal,
-                    _load_sensing(isense[j]), irng[j], iq_t[j], iq_b[j], iq_s[j],
+        if intruders is not None:
+            if extra > 0:
+                omega_ca, any_on = further_guidance(
+                    law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary_rank, params, sw, sen, ideal,
+                    uses_bearing, z_r, variance, omega_max,
                 )  # fmt: skip
-                _store_sensing(isense[j], sensing_j)
-                on_j, memory_j, threat_j, omega_j = guidance_step(
-                    law, t, state_j, v_r, iv[j], bearing_j, stamp_j, ion[j], law_memory_from_row(law, imem[j]), _load4(ithreat[j]),
-                    params, sw, omega_max,
-                )  # fmt: skip
-                ion[j] = on_j
-                store(imem[j], memory_j)
-                store(ithreat[j], threat_j)
-                rank = track_bearing(bearing_j, stamp_j, *_load7(ranks[j + 1]), variance, RANK_WALK, RANK_PRIOR)
-                store(ranks[j + 1], rank)
-                if on_j != 0.0:
-                    any_on = 1.0
-                    if sums:
-                        omega_ca += omega_j
-                    elif abs(rank[1]) < best:
-                        best = abs(rank[1])
-                        omega_ca = omega_j
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
         dev = cross_track(x[s.x_r], x[s.y_r], path_x, path_y, path_ux, path_uy, path_radius)
         if dev > max_dev:
@@ -647,33 +713,12 @@ def simulate_kernel(
         i += span
         opening = d_next > stop_range and d_next > d
         closing_in = d_next < stop_distance
-        for j in range(extra):
-            dz_j = iz[j] - z_r
-            if sampled_wcv and not lowc:
-                vx = u[U_VR] * dirs_before[0] - iv[j] * icos[j]
-                vy = u[U_VR] * dirs_before[1] - iv[j] * isin[j]
-                lowc = wcv_horizontal(-iax[j], -iay[j], vx, vy, dthr, tthr) and wcv_vertical(-dz_j, 0.0, zthr, tcoa)
-            ix[j], iy[j], ipsi[j], icos[j], isin[j] = propagate_arc_dir(ix[j], iy[j], ipsi[j], icos[j], isin[j], iv[j], 0.0, span * dt)
-            bx_j = ix[j] - x[s.x_r]
-            by_j = iy[j] - x[s.y_r]
-            ex_j = bx_j - iax[j]
-            ey_j = by_j - iay[j]
-            seg_j, frac_j = chord_minimum(iax[j], iay[j], ex_j, ey_j)
-            if seg_j < imin[j]:
-                imin[j] = seg_j
-                it_min[j] = t + frac_j * span * dt
-            if nmac_radius > 0.0 and chord_inside(iax[j], iay[j], ex_j, ey_j, dz_j, 0.0, nmac_radius, nmac_height):
-                nmac = True
-                if first_nmac < 0.0:
-                    first_nmac = j + 1.0
-            if dthr > 0.0 and not lowc:
-                lowc = chord_inside(iax[j], iay[j], ex_j, ey_j, dz_j, 0.0, dthr, zthr)
-            next_j = math.sqrt(bx_j * bx_j + by_j * by_j)
-            opening = opening and next_j > stop_range and next_j > idist[j]
-            closing_in = closing_in or next_j < stop_distance
-            iax[j] = bx_j
-            iay[j] = by_j
-            idist[j] = next_j
+        if intruders is not None:
+            if extra > 0:
+                nmac, lowc, first_nmac, opening, closing_in = further_separation(
+                    t, span * dt, x[s.x_r], x[s.y_r], u[U_VR], dirs_before[0], dirs_before[1], further, z_r, nmac_radius, nmac_height,
+                    dthr, zthr, tthr, tcoa, sampled_wcv, stop_range, stop_distance, nmac, lowc, first_nmac, opening, closing_in,
+                )  # fmt: skip
         if span == 1 and ((opening and t >= stop_after) or closing_in):
             flown = i
             if keep:
@@ -696,12 +741,13 @@ def simulate_kernel(
         d = d_next
         dz = dz_next
     distances[0] = min_d
-    for j in range(extra):
-        distances[j + 1] = imin[j]
-        if imin[j] < min_d:
-            min_d = imin[j]
-            t_min = it_min[j]
-            vertical_at_min = abs(iz[j] - z_r)
+    if intruders is not None:
+        for j in range(extra):
+            distances[j + 1] = further[j, FURTHER.min]
+            if further[j, FURTHER.min] < min_d:
+                min_d = further[j, FURTHER.min]
+                t_min = further[j, FURTHER.t_min]
+                vertical_at_min = abs(further[j, FURTHER.altitude] - z_r)
     summary[SUMMARY.min_distance] = min_d
     summary[SUMMARY.time_of_min_distance] = t_min
     summary[SUMMARY.steps_on] = steps_on
@@ -736,20 +782,27 @@ def simulate_batch(
     :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
     ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first NaN time.
     ``track`` is (N, K, 3): tracked obstacles' samples (K = 0 when no row is tracked).
-    ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``
-    (J = 0: none). ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to.
-    ``distances`` (N, 1 + J) receives the minimum distance to each intruder (NaN past a row's count).
+    ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``, or None
+    for none (a kernel compiled without their code). ``records`` is (N, n_steps + 1, len(RECORD)) to
+    record, (N, 0, len(RECORD)) not to. ``distances`` (N, 1 + J) receives the minimum distance to each
+    intruder (NaN past a row's count).
     """
     literally(law)
     memory = law_memory(law)
     for j in prange(x0.shape[0]):
-        count = 0
-        while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
-            count += 1
-        distances[j, count + 1 :] = np.nan
-        simulate_kernel(
-            law, x0[j], to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE),
-            to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j]), memory,
-            schedule_t[j], schedule_w[j], track[j], intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j],
-            distances[j, : count + 1],
-        )  # fmt: skip
+        run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
+        sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
+        if intruders is None:
+            simulate_kernel(
+                law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, n_steps,
+                switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
+            )  # fmt: skip
+        else:
+            count = 0
+            while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
+                count += 1
+            distances[j, count + 1 :] = np.nan
+            simulate_kernel(
+                law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
+                intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
+            )  # fmt: skip

@@ -147,8 +147,8 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     summaries = np.empty((n, len(SUMMARY)))
     finals = np.empty((n, len(STATE)))
     records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))
-    intruders = np.zeros((n, 0, len(INTRUDER))) if batch.intruders is None else np.ascontiguousarray(batch.intruders, dtype=np.float64)
-    distances = np.empty((n, 1 + intruders.shape[1]))
+    intruders = None if batch.intruders is None else np.ascontiguousarray(batch.intruders, dtype=np.float64).reshape(n, -1, len(INTRUDER))
+    distances = np.empty((n, 1 + (0 if intruders is None else intruders.shape[1])))
     arguments = (
         batch.law.key,
         *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
@@ -156,7 +156,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         np.ascontiguousarray(batch.schedule_t, dtype=np.float64).reshape(n, -1),
         np.ascontiguousarray(batch.schedule_w, dtype=np.float64).reshape(n, -1),
         np.zeros((n, 0, 3)) if batch.track is None else np.ascontiguousarray(batch.track, dtype=np.float64).reshape(n, -1, 3),
-        intruders.reshape(n, -1, len(INTRUDER)),
+        intruders,
         int(batch.n_steps),
         np.zeros(n),
         np.ascontiguousarray(batch.seeds, dtype=np.uint64),
