@@ -144,6 +144,24 @@ def intruder_scaling(n: int = 200, seed: int = 0) -> dict:
     }
 
 
+def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
+    """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
+    on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
+    the full horizon), on ``straight-line-v1`` with the paper law, 1 core, best of three; 1 is linear."""
+    spec = load_campaign_spec(SPEC)
+    draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
+    campaign = lower(spec, draws, avoidance=True)
+    run_batch(replace(campaign.rows(slice(0, 2)), n_steps=50), 1)
+
+    def best(batch: Batch) -> float:
+        return min(_timed(lambda: run_batch(batch, 1))[1] for _ in range(REPEATS))
+
+    encounters = math.log(best(campaign) / best(campaign.rows(slice(0, n)))) / math.log(4.0)
+    stepping = _stepping(campaign.rows(slice(0, n // 4)))
+    horizon = math.log(best(stepping) / best(replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
+    return {"encounters": float(encounters), "horizon": float(horizon)}
+
+
 def _timed(fn):
     start = time.perf_counter()
     value = fn()
@@ -216,5 +234,6 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         "campaign_projected_s_for_1e6_pairs": float(1e6 * t_campaign / n_campaign),
         "control_rate_hz": float(1.0 / dt),
         "intruder_step_cost": intruder_scaling(),
+        "time_exponent": scaling_exponents(),
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
