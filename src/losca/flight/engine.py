@@ -19,6 +19,9 @@ from .laws import LawChoice
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
 
 
+_ENTRY_POINTS: dict = {}
+"""The compiled batch kernel by (law key, no further intruders): every other argument's type is fixed by :func:`fly`."""
+
 RECORD_MEMORY_LIMIT = 2 * 2**30
 """The most memory a recorded run's time series may take [bytes]; estimated before allocating."""
 
@@ -168,7 +171,10 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        specialisation(simulate_batch, batch.law.key, *arguments)(*arguments)
+        kernel = (batch.law.key, intruders is None)
+        if kernel not in _ENTRY_POINTS:
+            _ENTRY_POINTS[kernel] = specialisation(simulate_batch, batch.law.key, *arguments)
+        _ENTRY_POINTS[kernel](*arguments)
     finally:
         numba.set_num_threads(previous)
     return Flown(summaries, finals, records if record else None, distances)
