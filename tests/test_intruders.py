@@ -74,17 +74,30 @@ def test_each_intruder_has_its_own_detection():
 
 
 def test_the_most_threatening_intruder_is_the_one_flown_against():
-    """A wide crosser, acquired after a collision-course threat and drifting fast in bearing, is not the most
-    threatening until the threat has passed: up to the threat's closest approach the run flies exactly as
-    against the threat alone (to rounding); after it, the wide crosser may take over."""
+    """"most-threatening" (the velocity obstacle's rule): a wide crosser, acquired after a collision-course
+    threat and drifting fast in bearing, is not the most threatening until the threat has passed: up to
+    the threat's closest approach the run flies exactly as against the threat alone (to rounding)."""
     threat = {"x": 2000.0, "y": 0.0, "heading": math.pi, "speed": 10.0}
     wide = dict(OBSTACLE, x=2600.0, y=-900.0, heading=2.2, speed=20.0)
-    alone = simulate(_scenario(obstacle={"kind": "straight", **threat}))
-    both = simulate(_scenario([threat], obstacle=wide))
+    alone = simulate(_scenario(law="velocity-obstacle", obstacle={"kind": "straight", **threat}))
+    both = simulate(_scenario([threat], law="velocity-obstacle", obstacle=wide))
     assert both.min_distance_each[1] == pytest.approx(alone.min_distance, abs=1e-6)
     until = both.data["t"] <= alone.time_of_min_distance
     assert np.abs(both.data["y_r"] - alone.data["y_r"])[until].max() < 1e-6
     assert both.avoidance_intervals[0][0] == alone.avoidance_intervals[0][0]
+
+
+def test_first_engaged_flies_against_the_first_acquired_intruder_throughout():
+    """Under "first-engaged" (the paper law's rule) the instance switched on first keeps the command while it
+    commands a turn: against a collision-course threat acquired first and a wide crosser acquired later,
+    the whole run flies as against the threat alone (to rounding)."""
+    threat = {"x": 2000.0, "y": 0.0, "heading": math.pi, "speed": 10.0}
+    wide = dict(OBSTACLE, x=2600.0, y=-900.0, heading=2.2, speed=20.0)
+    alone = simulate(_scenario(obstacle={"kind": "straight", **threat}))
+    both = simulate(_scenario([threat], obstacle=wide))
+    assert both.avoidance_intervals[0][0] == alone.avoidance_intervals[0][0]
+    assert np.abs(both.data["y_r"] - alone.data["y_r"]).max() < 1e-6
+    assert both.min_distance_each[1] == pytest.approx(alone.min_distance, abs=1e-6)
 
 
 def test_summing_laws_sum_and_selecting_laws_select():
@@ -104,10 +117,11 @@ def test_summing_laws_sum_and_selecting_laws_select():
 
 
 def test_intruders_have_their_own_noise_streams():
-    """camera-good: a twin intruder's bearings carry another noise draw, so its law instance commands differently
-    and the applied command departs from the obstacle-alone run (with the ideal sensor it does not: above)."""
-    alone = simulate(_scenario(sensor="camera-good"))
-    twin = simulate(_scenario([_twin()], sensor="camera-good"))
+    """camera-good: a twin intruder's bearings carry another noise draw, so its instance of `sided` decides
+    its side at another instant; while the obstacle's instance still holds heading the twin's command
+    applies, and the run departs from the obstacle-alone run (with the ideal sensor it does not: above)."""
+    alone = simulate(_scenario(law="sided", sensor="camera-good"))
+    twin = simulate(_scenario([_twin()], law="sided", sensor="camera-good"))
     assert np.abs(twin.data["omega_ca"] - alone.data["omega_ca"]).max() > 1e-3
     assert abs(twin.min_distance - alone.min_distance) < 50.0
 

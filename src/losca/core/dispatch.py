@@ -34,10 +34,13 @@ class KernelLaw:
     kind: str
     n_params: int
     memory: tuple
-    sums: bool = False
+    rule: int = 0
 
 
 KERNEL_LAWS: dict[str, KernelLaw] = {}
+
+MOST_THREATENING, SUM, FIRST_ENGAGED = 0, 1, 2
+"""The intruders rules' codes (:attr:`KernelLaw.rule`; named in ``losca.flight.laws.INTRUDER_RULES``)."""
 
 
 def _resolve(key) -> KernelLaw | None:
@@ -62,8 +65,8 @@ def law_memory_from_row(key, row):
     """A memory stored as a row of floats, back as the tuple the law's command takes."""
 
 
-def law_sums(key):
-    """True for a law whose commands against several intruders are summed (else the most threatening one's applies)."""
+def law_rule(key):
+    """The code of the law's intruders rule (:data:`MOST_THREATENING`, :data:`SUM`, ...), a compile-time constant."""
 
 
 @overload(law_command, inline="always")
@@ -120,14 +123,13 @@ def _law_memory_from_row(key, row):
     return lambda key, row: to_fixed_tuple(row, n)
 
 
-@overload(law_sums, inline="always")
-def _law_sums(key):
+@overload(law_rule, inline="always")
+def _law_rule(key):
     law = _resolve(key)
     if law is None:
         return None
-    if law.sums:
-        return lambda key: True
-    return lambda key: False
+    rule = law.rule
+    return lambda key: rule
 
 
 

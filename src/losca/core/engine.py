@@ -16,7 +16,7 @@ from numba import literally, njit, prange
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from .dispatch import law_command, law_memory, law_memory_from_row, law_parameters, law_sums
+from .dispatch import FIRST_ENGAGED, SUM, law_command, law_memory, law_memory_from_row, law_parameters, law_rule
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
 from .laws import attacker_speed, attacker_turn_rate, saturate, track_bearing, tracking_speed, tracking_turn_rate
@@ -381,10 +381,11 @@ def _load_sensing(row):
     return (row[0], row[1], row[2], row[3], int(row[4]), int(row[5]), row[6], row[7])
 
 
-FURTHER = layout("Further", "x y psi cos sin speed altitude ax ay dist min t_min on")
+FURTHER = layout("Further", "x y psi cos sin speed altitude ax ay dist min t_min on engaged")
 """A further intruder's state between steps: position [m], heading [rad] with its (cos, sin), speed [m/s],
 altitude [m], relative position to the UAV [m] and range [m] at the last step, the minimum distance [m]
-and its time [s], its switch; then its threat filter, ranking filter, sensor memory and law memory."""
+and its time [s], its switch and the time [s] it last switched on (inf while off); then its threat
+filter, ranking filter, sensor memory and law memory."""
 _THREAT = len(FURTHER)
 _RANK = _THREAT + len(THREAT_MEMORY)
 _SENSING = _RANK + len(RANK_MEMORY)
@@ -394,7 +395,8 @@ _MEMORY = _SENSING + len(SENSOR_MEMORY)
 @njit(cache=True)
 def further_start(intruders, x_r, y_r, seed, switch0, memory, depth):
     """The further intruders' state rows at t = 0 (layout :data:`FURTHER`, then the filters and memories),
-    their noise streams, latency queues (J, 3, depth) and the obstacle's ranking filter."""
+    their noise streams, latency queues (J, 3, depth) and the obstacle's instance: its ranking filter, then
+    the time [s] it last switched on."""
     extra = intruders.shape[0]
     further = np.empty((extra, _MEMORY + len(memory)))
     rngs = np.empty(extra, dtype=np.uint64)
@@ -406,27 +408,42 @@ def further_start(intruders, x_r, y_r, seed, switch0, memory, depth):
         row[FURTHER.ax], row[FURTHER.ay] = row[FURTHER.x] - x_r, row[FURTHER.y] - y_r
         row[FURTHER.dist] = math.sqrt(row[FURTHER.ax] ** 2 + row[FURTHER.ay] ** 2)
         row[FURTHER.min], row[FURTHER.t_min], row[FURTHER.on] = row[FURTHER.dist], 0.0, switch0
+        row[FURTHER.engaged] = math.inf
         store(row[_THREAT:_RANK], THREAT_MEMORY)
         store(row[_RANK:_SENSING], RANK_MEMORY)
         _store_sensing(row[_SENSING:_MEMORY], SENSOR_MEMORY)
         store(row[_MEMORY:], memory)
         rngs[j] = jumped(seed, j + 1)
-    primary_rank = np.empty(len(RANK_MEMORY))
-    store(primary_rank, RANK_MEMORY)
-    return further, rngs, np.empty((extra, 3, depth)), primary_rank
+    primary = np.empty(len(RANK_MEMORY) + 1)
+    store(primary[:-1], RANK_MEMORY)
+    primary[-1] = math.inf
+    return further, rngs, np.empty((extra, 3, depth)), primary
+
+
+@njit(cache=True, inline="always")
+def _engaged(on, since, t):
+    if on == 0.0:
+        return math.inf
+    return t if since == math.inf else since
 
 
 @njit(cache=True)
-def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary_rank, params, sw, sen, ideal, uses_bearing,
+def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal, uses_bearing,
                      z_r, variance, omega_max):  # fmt: skip
     """One control step of the further intruders' sensing and guidance, and the law's intruders rule.
 
     ``on``, ``omega_ca``: the obstacle's instance (switch, command). Returns (omega_ca [rad/s], whether
     any instance is switched on)."""
     s = STATE
-    rank = track_bearing(bearing, stamp, *_load7(primary_rank), variance, RANK_WALK, RANK_PRIOR)
-    store(primary_rank, rank)
-    best = abs(rank[1]) if on != 0.0 else math.inf
+    rule = law_rule(law)
+    primary[-1] = _engaged(on, primary[-1], t)
+    if rule == FIRST_ENGAGED:
+        best = primary[-1] if omega_ca != 0.0 else math.inf
+    else:
+        rank = track_bearing(bearing, stamp, *_load7(primary[:-1]), variance, RANK_WALK, RANK_PRIOR)
+        store(primary[:-1], rank)
+        best = abs(rank[1]) if on != 0.0 else math.inf
+    chosen = omega_ca if best < math.inf else 0.0
     any_on = on
     for j in range(further.shape[0]):
         row = further[j]
@@ -442,18 +459,23 @@ def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, 
             _load4(row[_THREAT:_RANK]), params, sw, omega_max,
         )  # fmt: skip
         row[FURTHER.on] = on_j
+        row[FURTHER.engaged] = _engaged(on_j, row[FURTHER.engaged], t)
         store(row[_MEMORY:], memory_j)
         store(row[_THREAT:_RANK], threat_j)
-        rank = track_bearing(bearing_j, stamp_j, *_load7(row[_RANK:_SENSING]), variance, RANK_WALK, RANK_PRIOR)
-        store(row[_RANK:_SENSING], rank)
+        if rule == FIRST_ENGAGED:
+            score = row[FURTHER.engaged] if omega_j != 0.0 else math.inf
+        else:
+            rank = track_bearing(bearing_j, stamp_j, *_load7(row[_RANK:_SENSING]), variance, RANK_WALK, RANK_PRIOR)
+            store(row[_RANK:_SENSING], rank)
+            score = abs(rank[1]) if on_j != 0.0 else math.inf
         if on_j != 0.0:
             any_on = 1.0
-            if law_sums(law):
-                omega_ca += omega_j
-            elif abs(rank[1]) < best:
-                best = abs(rank[1])
-                omega_ca = omega_j
-    return omega_ca, any_on
+            if rule == SUM:
+                chosen += omega_j
+            elif score < best:
+                best = score
+                chosen = omega_j
+    return chosen, any_on
 
 
 @njit(cache=True)
@@ -629,7 +651,7 @@ def simulate_kernel(
     if intruders is not None:
         extra = intruders.shape[0]
         variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
-        further, rngs, queues, primary_rank = further_start(intruders, x[s.x_r], x[s.y_r], seed, switch0, memory, depth)
+        further, rngs, queues, primary = further_start(intruders, x[s.x_r], x[s.y_r], seed, switch0, memory, depth)
     first_nmac = -1.0
     i = 0
     while True:
@@ -647,7 +669,7 @@ def simulate_kernel(
         if intruders is not None:
             if extra > 0:
                 omega_ca, any_on = further_guidance(
-                    law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary_rank, params, sw, sen, ideal,
+                    law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal,
                     uses_bearing, z_r, variance, omega_max,
                 )  # fmt: skip
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)

@@ -19,7 +19,7 @@ from importlib.metadata import entry_points
 
 import numpy as np
 
-from ..core.dispatch import FULL_INFO, KERNEL_LAWS, LOS, KernelLaw
+from ..core.dispatch import FIRST_ENGAGED, FULL_INFO, KERNEL_LAWS, LOS, MOST_THREATENING, SUM, KernelLaw
 from ..errors import ScenarioError
 from ..version import __version__
 
@@ -104,11 +104,14 @@ class Law:
         Whether the command, evaluated from its initial memory on the exact current bearing at every
         instant, is the law's continuous-time form (what the continuous reference integrates); a
         callable decides from the parameter values.
-    intruders : {"most-threatening", "sum"}
+    intruders : {"first-engaged", "most-threatening", "sum"}
         Against several intruders every intruder has its own instance of the law (its own memory and
-        switch); "most-threatening" applies the command of the instance whose intruder's filtered
-        bearing rate is smallest in magnitude among those switched on, "sum" the sum of every instance's
-        command (as BlueSky's MVP sums resolutions).
+        switch), and this rule makes one command of theirs. "first-engaged" (the default, chosen on
+        ``multi-intruder-design-v1``): the command of the instance switched on earliest among those
+        commanding a turn (a nonzero command; ties go to the obstacle, then the lower-numbered
+        intruder), so that an instance holding heading yields; "most-threatening": the command of the
+        instance whose intruder's Kalman-filtered bearing rate is smallest in magnitude among those
+        switched on; "sum": the sum of every instance's command (as BlueSky's MVP sums resolutions).
     """
 
     name: str
@@ -118,7 +121,7 @@ class Law:
     params: dict[str, Param] = field(default_factory=dict)
     memory: dict[str, float] = field(default_factory=dict)
     continuous: bool | Callable[[dict], bool] = False
-    intruders: str = "most-threatening"
+    intruders: str = "first-engaged"
 
     @property
     def full_info(self) -> bool:
@@ -155,7 +158,7 @@ class Law:
         }
 
 
-INTRUDER_RULES = ("most-threatening", "sum")
+INTRUDER_RULES = {"first-engaged": FIRST_ENGAGED, "most-threatening": MOST_THREATENING, "sum": SUM}
 """How a law's commands against several intruders combine (:attr:`Law.intruders`)."""
 
 _REGISTRY: dict[str, Law] = {}
@@ -205,7 +208,7 @@ def register_law(law: Law, *, replace: bool = False) -> Law:
         raise ScenarioError(f"a law named {law.name!r} is registered already; pass replace=True to replace it")
     _REGISTRY[law.name] = law
     KERNEL_LAWS[law.key] = KernelLaw(
-        law.command, law.kind, len(law.params), tuple(float(v) for v in law.memory.values()), law.intruders == "sum"
+        law.command, law.kind, len(law.params), tuple(float(v) for v in law.memory.values()), INTRUDER_RULES[law.intruders]
     )
     return law
 

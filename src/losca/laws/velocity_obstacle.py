@@ -18,5 +18,5 @@ def command(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obstacle_vy
 
 LAW = Law(
     "velocity-obstacle", command, FULL_INFO, "collision-cone heading choice (TRUE relative state)",
-    params={"protect_radius": PROTECT, "heading_gain": HEADING_GAIN},
+    params={"protect_radius": PROTECT, "heading_gain": HEADING_GAIN}, intruders="most-threatening",
 )
