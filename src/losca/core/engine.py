@@ -793,6 +793,28 @@ def simulate_kernel(
 _N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBSTACLE), len(SWITCH), len(SENSOR)
 
 
+@njit(cache=True, inline="always")
+def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
+             records, summaries, finals, distances):  # fmt: skip
+    """Row ``j`` of a batch through :func:`simulate_kernel` (arguments as :func:`simulate_batch`'s)."""
+    run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
+    sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
+    if intruders is None:
+        simulate_kernel(
+            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, n_steps,
+            switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
+        )  # fmt: skip
+    else:
+        count = 0
+        while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
+            count += 1
+        distances[j, count + 1 :] = np.nan
+        simulate_kernel(
+            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
+            intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
+        )  # fmt: skip
+
+
 @njit(cache=True, parallel=True)
 def simulate_batch(
     law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
@@ -807,24 +829,24 @@ def simulate_batch(
     ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``, or None
     for none (a kernel compiled without their code). ``records`` is (N, n_steps + 1, len(RECORD)) to
     record, (N, 0, len(RECORD)) not to. ``distances`` (N, 1 + J) receives the minimum distance to each
-    intruder (NaN past a row's count).
+    intruder (NaN past a row's count). :func:`simulate_rows` is the same loop in one thread.
     """
     literally(law)
     memory = law_memory(law)
     for j in prange(x0.shape[0]):
-        run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
-        sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
-        if intruders is None:
-            simulate_kernel(
-                law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, n_steps,
-                switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
-            )  # fmt: skip
-        else:
-            count = 0
-            while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
-                count += 1
-            distances[j, count + 1 :] = np.nan
-            simulate_kernel(
-                law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
-                intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
-            )  # fmt: skip
+        _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
+                 records, summaries, finals, distances)  # fmt: skip
+
+
+@njit(cache=True)
+def simulate_rows(
+    law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
+    distances,
+):
+    """:func:`simulate_batch` in one thread, without the parallel machinery (cheaper to compile: the
+    single runs' entry point)."""
+    literally(law)
+    memory = law_memory(law)
+    for j in range(x0.shape[0]):
+        _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
+                 records, summaries, finals, distances)  # fmt: skip

@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from ..core.dispatch import specialisation
-from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
+from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch, simulate_rows
 from ..errors import ParameterError
 from .laws import LawChoice
 
@@ -171,9 +171,10 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        kernel = (batch.law.key, intruders is None)
+        entry = simulate_rows if n == 1 else simulate_batch
+        kernel = (entry, batch.law.key, intruders is None)
         if kernel not in _ENTRY_POINTS:
-            _ENTRY_POINTS[kernel] = specialisation(simulate_batch, batch.law.key, *arguments)
+            _ENTRY_POINTS[kernel] = specialisation(entry, batch.law.key, *arguments)
         _ENTRY_POINTS[kernel](*arguments)
     finally:
         numba.set_num_threads(previous)
