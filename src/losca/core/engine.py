@@ -653,7 +653,7 @@ def simulate_kernel(
         variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
         further, rngs, queues, primary = further_start(intruders, x[s.x_r], x[s.y_r], seed, switch0, memory, depth)
     first_nmac = -1.0
-    i = 0
+    i = np.int64(0)  # not the literal 0: callees would compile once more for Literal[int](0)
     while True:
         t = i * dt
         sensing, rng, bearing, stamp, idle = sense(
