@@ -1,6 +1,7 @@
 """Several intruders at once: per-intruder kinematics, bearing tracks and law instances, the combination
 rules, per-intruder metrics, and the multi-intruder campaign."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from losca.core.engine import SUMMARY
 from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.evaluation.encounters import campaign_from_dict, draw_encounters, load_campaign_spec, lower
 from losca.flight.engine import fly, run_batch
+from losca.flight.laws import get_law, law_names, register_law
 from losca.flight.lowering import lower_scenario
 from losca.flight.reference import simulate_reference
 from losca.flight.sim import simulate
@@ -192,3 +194,13 @@ def test_multi_intruder_campaign_one_worker_equals_two(tmp_path):
 def test_summary_first_nmac_intruder_is_minus_one_where_not_evaluated():
     flown = fly(lower_scenario(_scenario()))
     assert flown.summaries[0, SUMMARY.first_nmac_intruder] == -1.0
+
+
+def test_every_law_declares_a_known_intruders_rule():
+    """LOS-only laws select the first-engaged instance, the velocity obstacle ranks, MVP sums (as documented
+    in docs/laws.md); an unknown rule is refused at registration, naming the rules."""
+    rules = {name: get_law(name).intruders for name in law_names()}
+    assert {rules[n] for n in ("paper", "mirrored", "biased", "adaptive", "sided", "none")} == {"first-engaged"}
+    assert rules["velocity-obstacle"] == "most-threatening" and rules["mvp"] == "sum"
+    with pytest.raises(ScenarioError, match="intruders must be one of first-engaged, most-threatening, sum"):
+        register_law(dataclasses.replace(get_law("paper"), name="paper-nearest", intruders="nearest"))
