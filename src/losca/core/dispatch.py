@@ -34,7 +34,7 @@ class KernelLaw:
     kind: str
     n_params: int
     memory: tuple
-    rule: int = 0
+    rule: int
 
 
 KERNEL_LAWS: dict[str, KernelLaw] = {}
