@@ -115,6 +115,7 @@ PUBLIC_MODULES = (
     "losca.evaluation.campaign",
     "losca.evaluation.compare",
     "losca.evaluation.encounters",
+    "losca.evaluation.hindsight",
 )
 
 

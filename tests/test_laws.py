@@ -153,3 +153,19 @@ def test_bearing_filter_is_calibrated_on_a_noisy_drift():
             assert errors.std() == pytest.approx(np.mean(stds), rel=0.15)
         else:
             assert errors.std() < np.mean(stds) < 0.004
+
+
+def test_turn_law_turns_at_the_full_rate_then_holds_the_heading(scenario1):
+    """The open-loop manoeuvre of the hindsight bound: 5 s at the 0.2 rad/s limit from the switch-on is
+    1.0 rad exactly (exact arcs), after which the heading reached is held."""
+    data = simulate(scenario1, law="turn:side=right:duration=5").data
+    t, psi = data["t"], np.unwrap(data["psi_r"])
+    on = t[np.argmax(data["switch"] > 0.0)]
+    turning = (t >= on) & (t <= on + 5.0)
+    np.testing.assert_allclose(np.diff(psi[turning]) / np.diff(t[turning]), -0.2, atol=1e-9)
+    held = (t >= on + 5.0) & (data["switch"] > 0.0)
+    assert held.sum() > 100
+    np.testing.assert_allclose(psi[held], psi[turning][-1], atol=0.2 * 0.02 + 1e-9)  # the hold starts within one 50 Hz step
+    np.testing.assert_allclose(psi[held], psi[held][0], atol=1e-9)
+    left = simulate(scenario1, law="turn:duration=5").data
+    assert np.unwrap(left["psi_r"])[-1] - left["psi_r"][0] > 0.9

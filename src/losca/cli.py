@@ -590,6 +590,36 @@ def compare(
 
 
 @app.command()
+def bound(
+    spec: str = typer.Argument(..., help="Built-in campaign id or path to a campaign TOML file."),
+    sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Sensor profile that decides the switch-on (default: the spec's)."),
+    n: int = typer.Option(10_000, "--n", min=1, max=10**8, help="Paired encounters."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign and compare)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the bound and every manoeuvre as JSON."),
+) -> None:
+    """The hindsight bound: the risk ratio of the best open-loop turn per encounter, chosen after the fact (full-info)."""
+    from .evaluation.encounters import load_campaign_spec
+    from .evaluation.hindsight import DURATIONS, SIDES, hindsight_bound
+    from .flight.sensors import sensor_profile
+
+    campaign_spec = load_campaign_spec(spec)
+    sensor_spec = sensor_profile(sensor.value) if sensor is not None else None
+    with _progress(f"bound {campaign_spec.id}", n * len(SIDES) * len(DURATIONS), as_json) as advance:
+        result = hindsight_bound(campaign_spec, sensor_spec, n, seed, progress=advance)
+    if as_json:
+        _print_json(result.to_dict())
+        return
+    b = result.bound
+    typer.echo(
+        f"hindsight bound on {result.spec} (sensor {result.sensor}, n {n}, seed {seed}; full-info, chosen after the fact): "
+        f"risk ratio {b['risk_ratio']:.4g} [{b['risk_ratio_ci'][0]:.4g}, {b['risk_ratio_ci'][1]:.4g}], "
+        f"{b['nmac_with']:.4g} of {b['nmac_without']:.4g} unavoided NMACs left"
+    )
+    best = min(result.manoeuvres.items(), key=lambda item: item[1]["risk_ratio"])
+    typer.echo(f"best single manoeuvre for every encounter: {best[0]}, risk ratio {best[1]['risk_ratio']:.4g}")
+
+
+@app.command()
 def tune(
     law: str = typer.Argument(..., help="The law to tune (see `losca laws`)."),
     design: list[str] = typer.Option(..., "--design", help="A design spec to tune on (repeat for several); held-out specs are refused."),
