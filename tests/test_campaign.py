@@ -40,7 +40,7 @@ def _small(name="straight-line-v1", **changes):
 
 def test_builtin_specs_load():
     assert builtin_campaign_ids() == [
-        "crossing-v1", "manoeuvring-v1", "mitll-fwme-v1", "mitll-fwse-v1", "mitll-rotorcraft-v1", "mitll-uncor-v1", "multi-intruder-design-v1",
+        "crossing-v1", "fast-traffic-design-v1", "manoeuvring-v1", "mitll-fwme-v1", "mitll-fwse-v1", "mitll-rotorcraft-v1", "mitll-uncor-v1", "multi-intruder-design-v1",
         "multi-intruder-v1", "near-miss-v1",
         "pursuer-v1", "straight-line-v1",
     ]

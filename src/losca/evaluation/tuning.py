@@ -28,7 +28,7 @@ from .encounters import load_campaign_spec
 
 __all__ = ["DESIGN_SPECS", "HELD_OUT_SPECS", "TuneResult", "parse_box", "tune"]
 
-DESIGN_SPECS = ("straight-line-v1", "manoeuvring-v1", "multi-intruder-design-v1")
+DESIGN_SPECS = ("straight-line-v1", "manoeuvring-v1", "multi-intruder-design-v1", "fast-traffic-design-v1")
 """The specs laws are designed and tuned on."""
 HELD_OUT_SPECS = ("near-miss-v1", "crossing-v1", "multi-intruder-v1", "mitll-fwse-v1", "mitll-fwme-v1", "mitll-rotorcraft-v1", "mitll-uncor-v1")
 """Specs written before any tuning; reported on, never tuned on."""
