@@ -86,3 +86,19 @@ def test_claims_agree_with_the_measured_cases(short_reproduction):
     table = (out / "claims.md").read_text()
     assert "| verdict |" in table and "## Reconstruction" in table
     assert table.count("\n| ") >= len(summary["claims"]) + 1
+
+
+def test_figures_rendered_on_forked_workers_equal_those_drawn_in_process(scenario2, tmp_path, monkeypatch):
+    """`reproduce` draws its figures on every core (forked workers); the files are the ones drawn in this
+    process, byte for byte, in the order asked."""
+    from losca import simulate
+    from losca.report import plots, reproduce
+
+    result = simulate(scenario2.model_copy(update={"simulation": scenario2.simulation.model_copy(update={"horizon": 20.0})}))
+    figures = [(plots.scenario2_speeds, (result, 20.0, tmp_path / f"forked{k}.png")) for k in range(3)]
+    monkeypatch.setattr(reproduce.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    assert reproduce._render(figures) == [tmp_path / f"forked{k}.png" for k in range(3)]
+    monkeypatch.setattr(reproduce.os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    (serial,) = reproduce._render([(plots.scenario2_speeds, (result, 20.0, tmp_path / "serial.png"))])
+    for k in range(3):
+        assert (tmp_path / f"forked{k}.png").read_bytes() == serial.read_bytes()

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -224,6 +227,29 @@ def claims_markdown(claims: list[Claim], scenario1: Scenario, scenario2: Scenari
     return "\n".join(lines)
 
 
+_FIGURES: list = []
+"""The figures being rendered, as (function, arguments): forked workers inherit them instead of unpickling them."""
+
+
+def _draw(index: int) -> Path:
+    function, args = _FIGURES[index]
+    return function(*args)
+
+
+def _render(figures: list) -> list[Path]:
+    """Draw and save every figure, on as many forked processes as there are cores (at most one per figure);
+    in this process where there is one core or the platform does not fork. Returns the paths in order."""
+    workers = min(len(figures), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return [function(*args) for function, args in figures]
+    _FIGURES[:] = figures
+    try:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            return list(pool.map(_draw, range(len(figures))))
+    finally:
+        _FIGURES.clear()
+
+
 CASES = len(PAPER_OBSTACLE_SPEEDS) + 1
 """Cases flown (each with and without avoidance): scenario 1 at every speed, scenario 2."""
 
@@ -261,16 +287,18 @@ def reproduce(out_dir: Path, *, horizon_cap: float | None = None, progress=None)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     t1 = scenario1.avoidance.switch.t_on
-    files = [
-        plots.scenario1_paths(s1, (0.0, t1, 50.0), out_dir / "fig03_paths.png"),
-        plots.scenario1_rates([w for w, _ in s1], out_dir / "fig04_rates.png"),
-        plots.scenario1_eta([w for w, _ in s1], out_dir / "fig05_eta.png"),
-        plots.scenario1_distance(s1, scenario1.safety_distance, out_dir / "fig06_distance.png"),
-        plots.scenario2_paths(s2[0], (0.0, scenario2.avoidance.switch.t_on, 30.0), out_dir / "fig07_paths.png"),
-        plots.scenario2_rates(s2[0], scenario2.uav.task.turn_rate, out_dir / "fig08_rates.png"),
-        plots.scenario2_speeds(s2[0], scenario2.uav.task.speed, out_dir / "fig09_speeds.png"),
-        plots.scenario2_distances(s2[0], s2[1], out_dir / "fig10_distances.png"),
-    ]
+    files = _render(
+        [
+            (plots.scenario1_paths, (s1, (0.0, t1, 50.0), out_dir / "fig03_paths.png")),
+            (plots.scenario1_rates, ([w for w, _ in s1], out_dir / "fig04_rates.png")),
+            (plots.scenario1_eta, ([w for w, _ in s1], out_dir / "fig05_eta.png")),
+            (plots.scenario1_distance, (s1, scenario1.safety_distance, out_dir / "fig06_distance.png")),
+            (plots.scenario2_paths, (s2[0], (0.0, scenario2.avoidance.switch.t_on, 30.0), out_dir / "fig07_paths.png")),
+            (plots.scenario2_rates, (s2[0], scenario2.uav.task.turn_rate, out_dir / "fig08_rates.png")),
+            (plots.scenario2_speeds, (s2[0], scenario2.uav.task.speed, out_dir / "fig09_speeds.png")),
+            (plots.scenario2_distances, (s2[0], s2[1], out_dir / "fig10_distances.png")),
+        ]
+    )
     result = Reproduction(s1, s2, cert, claims, files)
     summary_path = write_json(out_dir / "summary.json", result.summary())
     files.append(write_json(out_dir / "series.json", _series([*s1, s2])))
