@@ -87,7 +87,9 @@ def _rhs_factory(batch: Batch, switch_on: float):
     return rhs
 
 
-def simulate_reference(batch: Batch, *, rtol: float = 1e-11, atol: float = 1e-9, method: str = "DOP853") -> ReferenceSolution:
+def simulate_reference(
+    batch: Batch, *, rtol: float = 1e-11, atol: float = 1e-9, method: str = "DOP853", max_step: float = 1.0
+) -> ReferenceSolution:
     """Integrate the first encounter of ``batch`` in continuous time (law evaluated continuously, no hold).
 
     Parameters
@@ -98,6 +100,10 @@ def simulate_reference(batch: Batch, *, rtol: float = 1e-11, atol: float = 1e-9,
         Tolerances of ``solve_ivp``.
     method : str
         ``solve_ivp`` method.
+    max_step : float
+        Longest integration step [s]. Straight flight makes the error estimate vanish, so without a bound
+        the steps grow until a pass in and out of the acquire range fits inside one step, and the
+        detection event (a sign change between steps) is missed (seen with scipy 1.17).
 
     Returns
     -------
@@ -138,7 +144,8 @@ def simulate_reference(batch: Batch, *, rtol: float = 1e-11, atol: float = 1e-9,
                 crossing.terminal, crossing.direction = True, direction
                 events.append(crossing)
         sol = solve_ivp(
-            _rhs_factory(batch, on), (t, t_end), x, method=method, rtol=rtol, atol=atol, dense_output=True, events=events or None
+            _rhs_factory(batch, on), (t, t_end), x, method=method, rtol=rtol, atol=atol, max_step=max_step, dense_output=True,
+            events=events or None,
         )
         if not sol.success:
             raise ParameterError(f"reference integration failed at t = {sol.t[-1]:g} s: {sol.message}; try a looser rtol")
