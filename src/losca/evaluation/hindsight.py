@@ -4,10 +4,10 @@ For every encounter the bound flies a family of open-loop manoeuvres (law ``turn
 to either side for each of :data:`DURATIONS`, then the heading reached is held), each begun when the
 sensor first delivers the intruder (the switch turns on, as for every law), and keeps the best: the
 encounter counts as an NMAC only if the unavoided run and every manoeuvre of the family are NMACs. It
-is a full-information figure (the choice uses the whole future) and a bound on the family only: a law
-that turns more cleverly may do better, but no law that starts when the sensor first sees the intruder
-and turns one way can. Its risk ratio is what a LOS-only law's risk ratio is measured against, beside
-the full-information baselines (``losca bound SPEC``).
+is a full-information figure (the choice uses the whole future): an upper bound on the risk ratio of
+the best avoidance begun at the sensor's first sight, since a cleverer manoeuvre may do better still,
+and not a floor under any law. Its risk ratio is what a LOS-only law's risk ratio is measured against,
+beside the full-information baselines (``losca bound SPEC``).
 """
 
 from __future__ import annotations
