@@ -595,28 +595,40 @@ def bound(
     sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Sensor profile that decides the switch-on (default: the spec's)."),
     n: int = typer.Option(10_000, "--n", min=1, max=10**8, help="Paired encounters."),
     seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign and compare)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the bound and every manoeuvre as JSON."),
+    laws_text: Optional[str] = typer.Option(None, "--laws", help="Laws to fly on the same draws, printed beside the bound (as compare's --laws)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the bound, every manoeuvre and the laws as JSON."),
 ) -> None:
     """The hindsight bound: the risk ratio of the best open-loop turn per encounter, chosen after the fact (full-info)."""
+    from .evaluation.compare import compare_laws
     from .evaluation.encounters import load_campaign_spec
     from .evaluation.hindsight import DURATIONS, SIDES, hindsight_bound
+    from .flight.laws import parse_laws
     from .flight.sensors import sensor_profile
 
     campaign_spec = load_campaign_spec(spec)
-    sensor_spec = sensor_profile(sensor.value) if sensor is not None else None
-    with _progress(f"bound {campaign_spec.id}", n * len(SIDES) * len(DURATIONS), as_json) as advance:
+    chosen = parse_laws(laws_text) if laws_text else []
+    sensor_spec = sensor_profile(sensor.value) if sensor is not None else campaign_spec.avoidance.sensor_spec
+    with _progress(f"bound {campaign_spec.id}", n * (len(SIDES) * len(DURATIONS) + len(chosen)), as_json) as advance:
         result = hindsight_bound(campaign_spec, sensor_spec, n, seed, progress=advance)
+        done = n * len(SIDES) * len(DURATIONS)
+        laws = {r.law: r.summary for r in compare_laws(campaign_spec, chosen, sensor_spec, n, seed, progress=lambda k: advance(done + k))} if chosen else {}
     if as_json:
-        _print_json(result.to_dict())
+        _print_json({**result.to_dict(), "laws": laws})
         return
     b = result.bound
+
+    def ratio(s: dict) -> str:
+        return f"{s['risk_ratio']:.4g} [{s['risk_ratio_ci'][0]:.4g}, {s['risk_ratio_ci'][1]:.4g}]"
+
     typer.echo(
         f"hindsight bound on {result.spec} (sensor {result.sensor}, n {n}, seed {seed}; full-info, chosen after the fact): "
-        f"risk ratio {b['risk_ratio']:.4g} [{b['risk_ratio_ci'][0]:.4g}, {b['risk_ratio_ci'][1]:.4g}], "
-        f"{b['nmac_with']:.4g} of {b['nmac_without']:.4g} unavoided NMACs left"
+        f"risk ratio {ratio(b)}, {b['nmac_with']:.4g} of {b['nmac_without']:.4g} unavoided NMACs left"
     )
     best = min(result.manoeuvres.items(), key=lambda item: item[1]["risk_ratio"])
     typer.echo(f"best single manoeuvre for every encounter: {best[0]}, risk ratio {best[1]['risk_ratio']:.4g}")
+    for label, s in laws.items():
+        times = f", {s['risk_ratio'] / b['risk_ratio']:.3g} x the bound" if b["risk_ratio"] > 0 else ""
+        typer.echo(f"{label} on the same draws: risk ratio {ratio(s)}{times}")
 
 
 @app.command()
