@@ -169,3 +169,53 @@ def test_turn_law_turns_at_the_full_rate_then_holds_the_heading(scenario1):
     np.testing.assert_allclose(psi[held], psi[held][0], atol=1e-9)
     left = simulate(scenario1, law="turn:duration=5").data
     assert np.unwrap(left["psi_r"])[-1] - left["psi_r"][0] > 0.9
+
+
+def _fly_escape(bearing_of_t, seconds=20.0, dt=0.02):
+    from losca.flight.laws import make_law
+
+    law = make_law("escape")
+    command, params = law.law.command, tuple(float(v) for v in law.row())
+    memory = tuple(float(v) for v in law.law.memory.values())
+    out = []
+    for i in range(int(seconds / dt)):
+        t = i * dt
+        omega, memory = command(t, 0.0, 23.0, bearing_of_t(t), t, 1.0, 1.0, params, memory)
+        out.append((t, omega))
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    ("offset_deg", "rate", "turn", "duration"),
+    [(-15.0, 0.01, -1.0, 7.0), (15.0, -0.01, 1.0, 7.0), (45.0, 0.01, -1.0, 4.0), (45.0, 0.002, 1.0, 10.0), (-45.0, -0.01, 1.0, 4.0)],
+)
+def test_escape_turns_as_its_table_says_then_flies_the_tangent(offset_deg, rate, turn, duration):
+    """The table's cell from the relative bearing, mirrored by the drift's sign, and the drift rate (fast
+    above 0.006 rad/s): a bearing 15 deg right drifting left turns right for 7 s, its mirror image left;
+    45 deg left drifting on fast turns right for 4 s, drifting slowly left for 10 s."""
+    from losca.laws.escape import FULL_RATE
+
+    run = _fly_escape(lambda t: math.radians(offset_deg) + rate * t)
+    turning = np.abs(run[:, 1]) == FULL_RATE
+    assert turning.any() and np.all(np.sign(run[turning, 1]) == turn)
+    start, end = run[turning, 0][0], run[turning, 0][-1]
+    assert np.all(turning[(run[:, 0] >= start) & (run[:, 0] <= end)])
+    assert end - start == pytest.approx(duration, abs=0.021)
+    assert start < 2.05 and np.all(run[run[:, 0] < start, 1] == 0.0)
+    after = run[run[:, 0] > end + 0.03, 1]
+    assert after.size and np.all(np.abs(after) < 10.0)
+
+
+@pytest.mark.slow
+def test_escape_table_is_what_the_design_specs_give():
+    """`benchmarks/escape_table.py` derives the table on the design specs; the law flies exactly that table."""
+    import importlib.util
+    from pathlib import Path
+
+    from losca.laws.escape import TABLE
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "escape_table.py"
+    spec = importlib.util.spec_from_file_location("escape_table", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.table(5000, 1) == [(float(d), float(t)) for d, t in TABLE]

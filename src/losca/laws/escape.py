@@ -1,0 +1,108 @@
+"""A full-rate turn chosen from a table of the bearing's geometry, then biased tangent flight on the side of the drift.
+
+The table (:data:`TABLE`) was derived on the design specs by ``benchmarks/escape_table.py``: for each
+cell of the relative bearing and of the bearing's drift rate, the turn that the hindsight bound
+(:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there. See docs/laws.md,
+"escape".
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..core.geometry import wrap_angle
+from ..core.laws import paper_law, track_bearing
+from ..flight.laws import Law
+from ._common import BETA, K
+from .sided import LAW as SIDED
+from .sided import RATE_PRIOR
+
+BINS = 12
+"""Relative-bearing cells over (-pi, pi] (30 deg each), mirrored so that the bearing drifts counter-clockwise."""
+SPLIT = 0.006
+"""Drift rate [rad/s] between the table's slow and fast cells."""
+FULL_RATE = 1e3
+"""Command of the turn [rad/s]: above any turn-rate limit, so the engine's saturation makes it a full-rate turn."""
+
+TABLE = (
+    (+1.0, 4),  # relative bearing [-180, -150) deg, drift slow
+    (+1.0, 4),  # relative bearing [-180, -150) deg, drift fast
+    (+1.0, 7),  # relative bearing [-150, -120) deg, drift slow
+    (+1.0, 4),  # relative bearing [-150, -120) deg, drift fast
+    (+1.0, 7),  # relative bearing [-120, -90) deg, drift slow
+    (+1.0, 7),  # relative bearing [-120, -90) deg, drift fast
+    (+1.0, 10),  # relative bearing [-90, -60) deg, drift slow
+    (+1.0, 10),  # relative bearing [-90, -60) deg, drift fast
+    (-1.0, 7),  # relative bearing [-60, -30) deg, drift slow
+    (-1.0, 7),  # relative bearing [-60, -30) deg, drift fast
+    (-1.0, 7),  # relative bearing [-30, 0) deg, drift slow
+    (-1.0, 7),  # relative bearing [-30, 0) deg, drift fast
+    (-1.0, 7),  # relative bearing [0, 30) deg, drift slow
+    (-1.0, 7),  # relative bearing [0, 30) deg, drift fast
+    (+1.0, 10),  # relative bearing [30, 60) deg, drift slow
+    (-1.0, 4),  # relative bearing [30, 60) deg, drift fast
+    (-1.0, 14),  # relative bearing [60, 90) deg, drift slow
+    (-1.0, 2),  # relative bearing [60, 90) deg, drift fast
+    (-1.0, 7),  # relative bearing [90, 120) deg, drift slow
+    (+0.0, 0),  # relative bearing [90, 120) deg, drift fast
+    (-1.0, 7),  # relative bearing [120, 150) deg, drift slow
+    (+1.0, 2),  # relative bearing [120, 150) deg, drift fast
+    (-1.0, 7),  # relative bearing [150, 180) deg, drift slow
+    (+1.0, 2),  # relative bearing [150, 180) deg, drift fast
+)
+"""Per cell (2 x relative-bearing bin + fast): the turn's direction relative to the drift (+1: the way the
+bearing rotates, -1: the other way, 0: no avoidance command) and its duration [s]."""
+
+_DIRECTION = np.array([row[0] for row in TABLE])
+_DURATION = np.array([float(row[1]) for row in TABLE])
+
+
+@njit(cache=True)
+def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """A full-rate turn of the table's direction and duration, then omega_ca = -k (eta_s + s beta) with
+    s the sign of the filtered lambda_dot [rad/s]; where the table says no turn, omega_ca = 0 (the task
+    flies on, and against several intruders the others' instances take the command).
+
+    The bearing and its rate are Kalman-filtered as in ``sided``, and the decision is taken when
+    ``sided`` takes its side: once the rate is ``confidence`` standard deviations from zero or after
+    ``wait`` s. params (k [1/s], beta [rad], sigma [rad], walk [rad^2/s^3], confidence, wait [s]).
+    """
+    k, beta, sigma, walk, confidence, wait = params
+    direction, until, engaged, first, lam, rate, p00, p01, p11, last, count = memory
+    lam, rate, p00, p01, p11, last, count = track_bearing(bearing, stamp, lam, rate, p00, p01, p11, last, count, sigma * sigma, walk, RATE_PRIOR)
+    if active == 0.0:
+        return 0.0, (0.0, 0.0, 0.0, -math.inf, lam, rate, p00, p01, p11, last, count)
+    if engaged == 0.0:
+        if count == 0.0 or valid == 0.0:
+            return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+        if first == -math.inf:
+            first = t
+        drifting = count >= 2.0 and abs(rate) >= confidence * math.sqrt(p11)
+        if not drifting and t - first < wait:
+            return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+        drift = 1.0 if rate >= 0.0 else -1.0
+        mirrored = drift * wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r)
+        cell = 2 * min(max(int((mirrored + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1) + (1 if abs(rate) >= SPLIT else 0)
+        direction = drift * _DIRECTION[cell]
+        until = t + _DURATION[cell]
+        engaged = 1.0
+    state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+    if direction == 0.0:
+        return 0.0, state
+    if t < until:
+        return direction * FULL_RATE, state
+    side = 1.0 if rate >= 0.0 else -1.0
+    return paper_law(psi_r, wrap_angle(lam + rate * (t - last)), k, side) - k * side * beta, state
+
+
+LAW = Law(
+    "escape", command,
+    description="a full-rate turn from a table of the bearing's geometry (derived on the design specs), then sided's tangent flight",
+    params={
+        "k": K, "beta": BETA,
+        "sigma": SIDED.params["sigma"], "walk": SIDED.params["walk"], "confidence": SIDED.params["confidence"], "wait": SIDED.params["wait"],
+    },
+    memory={"direction": 0.0, "until": 0.0, "engaged": 0.0, "first": -math.inf, "bearing": 0.0, "rate": 0.0,
+            "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0},
+)  # fmt: skip
