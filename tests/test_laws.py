@@ -44,7 +44,7 @@ def test_los_laws_cannot_read_range_or_obstacle_velocity():
         function = law.command.py_func
         assert tuple(inspect.signature(function).parameters) == SIGNATURES["los"], law.name
         assert not FORBIDDEN & set(function.__code__.co_names), law.name
-    for fn in (law_module.tangent_step, law_module.filter_bearing, law_module.track_bearing, law_module.paper_law):
+    for fn in (law_module.tangent_step, law_module.filter_bearing, law_module.track_bearing, law_module.drift_decided, law_module.paper_law):
         assert not FORBIDDEN & set(fn.py_func.__code__.co_names), fn.__name__
 
 

@@ -72,6 +72,15 @@ def filter_bearing(bearing, stamp, last_stamp, last_bearing, rate, count, tau):
 
 
 @njit(cache=True)
+def drift_decided(t, first, count, rate, p11, confidence, wait):
+    """(drifting, decided): whether the filtered bearing rate is ``confidence`` standard deviations from
+    zero (sqrt(p11) [rad/s], after a second bearing), and whether a side may be decided at ``t`` [s]: it
+    drifts, or ``wait`` [s] have passed since ``first`` [s] (the first valid bearing after the switch-on)."""
+    drifting = count >= 2.0 and abs(rate) >= confidence * math.sqrt(p11)
+    return drifting, drifting or t - first >= wait
+
+
+@njit(cache=True)
 def track_bearing(bearing, stamp, lam, rate, p00, p01, p11, last_stamp, count, variance, intensity, rate_prior):
     """Kalman filter of the bearing and its rate (a random walk in the rate) on irregular measurements.
 

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from ..core.geometry import wrap_angle
-from ..core.laws import paper_law, track_bearing
+from ..core.laws import drift_decided, paper_law, track_bearing
 from ..flight.laws import Law
 from ._common import BETA, K
 from .sided import LAW as SIDED
@@ -78,8 +78,7 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
             return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
         if first == -math.inf:
             first = t
-        drifting = count >= 2.0 and abs(rate) >= confidence * math.sqrt(p11)
-        if not drifting and t - first < wait:
+        if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
         drift = 1.0 if rate >= 0.0 else -1.0
         mirrored = drift * wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r)

@@ -5,7 +5,7 @@ import math
 from numba import njit
 
 from ..core.geometry import HALF_PI, wrap_angle
-from ..core.laws import paper_law, track_bearing
+from ..core.laws import drift_decided, paper_law, track_bearing
 from ..flight.laws import Law, Param
 from ._common import BETA, K
 
@@ -38,8 +38,8 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
         first = t
     predicted = wrap_angle(lam + rate * (t - last))
     if engaged == 0.0:
-        drifting = count >= 2.0 and abs(rate) >= confidence * math.sqrt(p11)
-        if not drifting and t - first < wait:
+        drifting, decided = drift_decided(t, first, count, rate, p11, confidence, wait)
+        if not decided:
             return 0.0, (side, engaged, first, lam, rate, p00, p01, p11, last, count)
         relative = wrap_angle(predicted - psi_r)
         if drifting:
