@@ -15,16 +15,14 @@ as `losca.laws.escape.TABLE` holds it.
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
 from losca.core.engine import STATE
 from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
-from losca.evaluation.hindsight import DURATIONS
+from losca.evaluation.hindsight import DURATIONS, fly_family
 from losca.flight.engine import run_batch
-from losca.flight.laws import make_law
-from losca.laws.escape import BINS, SPLIT
+from losca.laws.escape import BINS, table_cell
 from losca.seeds import generator
 
 SPECS = ("fast-traffic-design-v1", "straight-line-v1")
@@ -54,18 +52,15 @@ def outcomes(spec_id: str, n: int, seed: int):
     draws = draw_encounters(spec, generator(seed, 0), 0, n)
     nmac = spec.nmac(run_batch(lower(spec, draws, False)))
     safe, switch_on = [~nmac], None
-    for side in ("left", "right"):
-        for duration in DURATIONS:
-            result = run_batch(lower(spec, draws, True, make_law("turn", side=side, duration=duration)))
-            safe.append(~spec.nmac(result))
-            switch_on = result.first_detection
+    for _, result in fly_family(spec, draws):
+        safe.append(~spec.nmac(result))
+        switch_on = result.first_detection
     relative, rate = features(spec, draws, lower(spec, draws, False), switch_on)
     drift = np.where(rate >= 0.0, 1.0, -1.0)
-    mirrored = drift * relative
     k = len(DURATIONS)
     choices = [safe[0]] + [np.where(drift > 0, safe[1 + j], safe[1 + k + j]) for j in range(k)]
     choices += [np.where(drift > 0, safe[1 + k + j], safe[1 + j]) for j in range(k)]
-    cell = 2 * np.clip(((mirrored + math.pi) // (2 * math.pi / BINS)).astype(int), 0, BINS - 1) + (np.abs(rate) >= SPLIT)
+    cell = np.array([table_cell(a, b) for a, b in zip(relative, rate)])
     return cell, np.array(choices), nmac
 
 

@@ -22,7 +22,7 @@ from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate
 
-__all__ = ["DURATIONS", "HindsightResult", "hindsight_bound"]
+__all__ = ["DURATIONS", "HindsightResult", "fly_family", "hindsight_bound"]
 
 DURATIONS = (2.0, 4.0, 7.0, 10.0, 14.0, 20.0, 30.0, 1e4)
 """Turn durations of the family [s] (1e4: turning until the switch releases)."""
@@ -58,6 +58,33 @@ class HindsightResult:
         return {"spec": self.spec, "sensor": self.sensor, "n": self.n, "seed": self.seed, "bound": self.bound, "manoeuvres": self.manoeuvres}
 
 
+def fly_family(spec: CampaignSpec, draws, sensor: SensorSpec | None = None, durations=DURATIONS, threads: int | None = None):
+    """Fly every manoeuvre of the family on ``draws``, in order: each side of :data:`SIDES`, each duration.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The spec the draws come from.
+    draws : EncounterDraws
+        The encounters (:func:`~losca.evaluation.encounters.draw_encounters`).
+    sensor : SensorSpec or None
+        When the switch turns on; None: the spec's sensor.
+    durations : sequence of float
+        Turn durations [s].
+    threads : int, optional
+        Numba threads.
+
+    Yields
+    ------
+    (LawChoice, BatchSummary)
+        The manoeuvre (law ``turn``) and its flown batch.
+    """
+    for side in SIDES:
+        for duration in durations:
+            law = make_law("turn", side=side, duration=float(duration))
+            yield law, run_batch(lower(spec, draws, True, law, sensor), threads)
+
+
 def hindsight_bound(
     spec: CampaignSpec, sensor: SensorSpec | None, n: int, seed: int, durations=DURATIONS, threads: int | None = None, progress=None
 ) -> HindsightResult:
@@ -88,11 +115,10 @@ def hindsight_bound(
         raise ParameterError(f"n must be an integer >= 1 (got {n})")
     if not durations or min(durations) <= 0.0:
         raise ParameterError(f"durations must be positive seconds (got {list(durations)})")
-    family = [make_law("turn", side=side, duration=float(d)) for side in SIDES for d in durations]
     sensor = sensor if sensor is not None else spec.avoidance.sensor_spec
     bound = ContributionCounts()
     by_speed = [ContributionCounts() for _ in spec.bins.obstacle_speed[:-1]]
-    each = {law.label: ContributionCounts() for law in family}
+    each: dict[str, ContributionCounts] = {}
     size = spec.shard_size
     flown = 0
     for j in range((n + size - 1) // size):
@@ -100,9 +126,9 @@ def hindsight_bound(
         draws = draw_encounters(spec, generator(seed, j), j * size, count)
         unavoided = spec.nmac(run_batch(lower(spec, draws, False), threads))
         best = unavoided.copy()
-        for law in family:
-            nmac = spec.nmac(run_batch(lower(spec, draws, True, law, sensor), threads))
-            each[law.label].add(nmac, unavoided, draws.weight)
+        for law, result in fly_family(spec, draws, sensor, durations, threads):
+            nmac = spec.nmac(result)
+            each.setdefault(law.label, ContributionCounts()).add(nmac, unavoided, draws.weight)
             best &= nmac
             flown += count
             if progress:

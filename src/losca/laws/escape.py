@@ -17,14 +17,12 @@ from ..flight.laws import Law
 from ._common import BETA, K
 from .sided import LAW as SIDED
 from .sided import RATE_PRIOR
+from .turn import FULL_RATE
 
 BINS = 12
 """Relative-bearing cells over (-pi, pi] (30 deg each), mirrored so that the bearing drifts counter-clockwise."""
 SPLIT = 0.006
 """Drift rate [rad/s] between the table's slow and fast cells."""
-FULL_RATE = 1e3
-"""Command of the turn [rad/s]: above any turn-rate limit, so the engine's saturation makes it a full-rate turn."""
-
 TABLE = (
     (+1.0, 4),  # relative bearing [-180, -150) deg, drift slow
     (+1.0, 4),  # relative bearing [-180, -150) deg, drift fast
@@ -59,6 +57,13 @@ _DURATION = np.array([float(row[1]) for row in TABLE])
 
 
 @njit(cache=True)
+def table_cell(relative, rate):
+    """The table's cell for a relative bearing [rad] (bearing less own heading) and a bearing rate [rad/s]."""
+    mirrored = (1.0 if rate >= 0.0 else -1.0) * relative
+    return 2 * min(max(int((mirrored + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1) + (1 if abs(rate) >= SPLIT else 0)
+
+
+@njit(cache=True)
 def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
     """A full-rate turn of the table's direction and duration, then omega_ca = -k (eta_s + s beta) with
     s the sign of the filtered lambda_dot [rad/s]; where the table says no turn, omega_ca = 0 (the task
@@ -80,10 +85,8 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
             first = t
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
-        drift = 1.0 if rate >= 0.0 else -1.0
-        mirrored = drift * wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r)
-        cell = 2 * min(max(int((mirrored + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1) + (1 if abs(rate) >= SPLIT else 0)
-        direction = drift * _DIRECTION[cell]
+        cell = table_cell(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
+        direction = (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell]
         until = t + _DURATION[cell]
         engaged = 1.0
     state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
