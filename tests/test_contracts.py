@@ -17,7 +17,7 @@ LAYERS = {
     "evaluation": 3,
     "theory": 4,
     "report": 5,
-    "bench": 6, "sixdof": 6,
+    "bench": 6, "sixdof": 6, "precompile": 6,
     "cli": 7,
     "__main__": 8, "__init__": 8,
 }  # fmt: skip
@@ -116,6 +116,7 @@ PUBLIC_MODULES = (
     "losca.evaluation.compare",
     "losca.evaluation.encounters",
     "losca.evaluation.hindsight",
+    "losca.precompile",
 )
 
 

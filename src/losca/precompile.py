@@ -1,0 +1,97 @@
+"""Compile the kernels a first command flies into numba's on-disk cache, ahead of that command.
+
+    python -m losca.precompile          # into this machine's cache (an editable install, say)
+    python -m losca.precompile --ship   # into the package's _kernels folder (what the wheel build runs)
+
+``pip install .`` runs ``--ship`` while it builds the wheel (``setup.py``): the compiled kernels travel
+in the wheel, and the first ``losca`` command after the install starts its cache from them
+(:mod:`losca.core`) instead of compiling. numba keys every cached kernel by the content of its source,
+its argument types, numba's and Python's versions and the CPU, so kernels compiled for anything else
+are not used: they are then compiled at their first call, as without this step.
+
+Each target is compiled in a process of its own, all at once (one per core).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+__all__ = ["TARGETS", "main"]
+
+
+def _single() -> None:
+    """The paper law's one-row kernel (``simulate_rows``): what ``losca run`` and ``reproduce`` fly."""
+    from .flight.sim import simulate
+    from .scenarios import load_scenario
+
+    simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0)
+
+
+def _batch() -> None:
+    """The paper law's parallel batch kernel (``simulate_batch``): what ``losca campaign`` flies."""
+    from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from .flight.engine import run_batch
+
+    spec = load_campaign_spec("straight-line-v1")
+    draws = draw_encounters(spec, np.random.default_rng(0), 0, 2)
+    run_batch(lower(spec, draws, avoidance=True))
+
+
+TARGETS = {"single": _single, "batch": _batch}
+"""What is compiled ahead: name -> the flight that compiles it."""
+
+
+def _compile_all() -> int:
+    children = [subprocess.Popen([sys.executable, "-m", "losca.precompile", name]) for name in TARGETS]
+    return max(child.wait() for child in children)
+
+
+def _ship() -> int:
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["XDG_CACHE_HOME"] = cache
+        os.environ.pop("NUMBA_CACHE_DIR", None)
+        status = _compile_all()
+        if status != 0:
+            return status
+        from .core import KERNEL_FOLDERS, PACKAGE, SHIPPED, cache_folder, subfolder
+
+        compiled = cache_folder()
+        shutil.rmtree(PACKAGE / SHIPPED, ignore_errors=True)  # a reused build folder: only this build's kernels
+        for name in KERNEL_FOLDERS:
+            if (compiled / subfolder(name)).is_dir():
+                shutil.copytree(compiled / subfolder(name), PACKAGE / SHIPPED / compiled.name / name, dirs_exist_ok=True)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Compile ahead.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``["--ship"]``: every target, into the package's ``_kernels`` folder; names of :data:`TARGETS`:
+        those, in this process; empty: every target, into this machine's cache. Default: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status (0: compiled).
+    """
+    names = sys.argv[1:] if argv is None else argv
+    if names == ["--ship"]:
+        return _ship()
+    if not names:
+        return _compile_all()
+    for name in names:
+        TARGETS[name]()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

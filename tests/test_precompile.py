@@ -1,0 +1,97 @@
+"""Kernels compiled while the wheel is built: where numba looks for them, and that a fresh install uses them."""
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from numba.core.caching import UserProvidedCacheLocator
+
+import losca.core as core
+from losca.core.engine import simulate_rows
+from losca.laws.paper import command
+
+ROOT = Path(__file__).resolve().parents[1]
+
+COMPILE_EVENTS = r"""
+import json
+from numba import types
+from numba.core import event
+
+compiled = []
+
+
+class Count(event.Listener):
+    def on_start(self, ev):
+        pass
+
+    def on_end(self, ev):  # a call with a plain str law key only asks for its literal: no compilation
+        args = ev.data["args"]
+        if not (args and args[0] == types.unicode_type):
+            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+
+
+event.register("numba:compile", Count())
+from losca.precompile import TARGETS
+for flight in TARGETS.values():
+    flight()
+import losca.core
+print(json.dumps({"compiled": compiled, "package": str(losca.core.PACKAGE)}))
+"""
+
+
+def test_the_shipped_folders_are_where_numba_looks(tmp_path, monkeypatch):
+    from numba.core import config
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    for function, name in ((simulate_rows, "core"), (command, "laws")):
+        locator = UserProvidedCacheLocator.from_function(function.py_func, function.py_func.__code__.co_filename)
+        assert Path(locator.get_cache_path()) == tmp_path / core.subfolder(name)
+
+
+def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeypatch):
+    package = tmp_path / "losca"
+    for name in core.KERNEL_FOLDERS:
+        (package / name).mkdir(parents=True)
+    monkeypatch.setattr(core, "PACKAGE", package)
+    shipped = package / core.SHIPPED / "0123456789abcdef"
+    (shipped / "core").mkdir(parents=True)
+    (shipped / "core" / "engine.simulate_rows-1.py311.nbi").write_bytes(b"index")
+    (shipped / "laws").mkdir()
+    (shipped / "laws" / "paper.command-1.py311.1.nbc").write_bytes(b"data")
+    folder = tmp_path / "cache" / "0123456789abcdef"
+    core._seed(folder)
+    assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.nb?")) == sorted(
+        [f"{core.subfolder('core')}/engine.simulate_rows-1.py311.nbi", f"{core.subfolder('laws')}/paper.command-1.py311.1.nbc"]
+    )
+    assert [p.name for p in folder.parent.iterdir()] == [folder.name]  # no staging folder left behind
+    core._seed(folder)  # a second process that lost the race leaves the first one's copy as it was
+    assert (folder / core.subfolder("core") / "engine.simulate_rows-1.py311.nbi").read_bytes() == b"index"
+    assert [p.name for p in folder.parent.iterdir()] == [folder.name]
+    bare = tmp_path / "cache" / "fedcba9876543210"
+    core._seed(bare)
+    assert bare.is_dir() and not any(bare.iterdir())
+
+
+@pytest.mark.slow
+def test_a_fresh_install_of_the_wheel_compiles_nothing_for_its_first_flights(tmp_path):
+    build = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "wheel"), str(ROOT)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert build.returncode == 0, build.stderr
+    (wheel,) = (tmp_path / "wheel").glob("losca-*.whl")
+    shipped = [n for n in zipfile.ZipFile(wheel).namelist() if n.startswith(f"losca/{core.SHIPPED}/") and n.endswith(".nbi")]
+    assert any("simulate_rows" in n for n in shipped) and any("simulate_batch" in n for n in shipped)
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)], check=True)
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(PYTHONPATH=str(target), XDG_CACHE_HOME=str(tmp_path / "empty-cache"))
+    out = subprocess.run([sys.executable, "-c", COMPILE_EVENTS], env=env, capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert Path(result["package"]).is_relative_to(target)
+    assert result["compiled"] == []
