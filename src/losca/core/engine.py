@@ -815,7 +815,7 @@ def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t
         )  # fmt: skip
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def simulate_batch(
     law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
     distances,
@@ -838,7 +838,7 @@ def simulate_batch(
                  records, summaries, finals, distances)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def simulate_rows(
     law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
     distances,

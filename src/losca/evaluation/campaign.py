@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -133,10 +134,20 @@ def compute_shard(
         The shard's columns (draws, both arms' results).
     """
     spec = CampaignSpec.model_validate_json(spec_json)
-    rng = generator(seed, index)
-    draws = draw_encounters(spec, rng, start, count)
+    return fly_shard(spec, draw_shard(spec, seed, index, start, count), threads, progress)
+
+
+def draw_shard(spec: CampaignSpec, seed: int, index: int, start: int, count: int) -> tuple:
+    """A shard's draws and both arms lowered (the first half of :func:`compute_shard`; arguments as there)."""
+    draws = draw_encounters(spec, generator(seed, index), start, count)
+    return draws, {arm: lower(spec, draws, avoidance) for arm, avoidance in zip(ARMS, (True, False))}
+
+
+def fly_shard(spec: CampaignSpec, drawn: tuple, threads: int | None = None, progress: Callable[[int], None] | None = None) -> dict:
+    """Fly both arms of a shard drawn by :func:`draw_shard` (the second half of :func:`compute_shard`)."""
+    draws, arms = drawn
+    count = len(draws.index)
     columns = draws.columns()
-    arms = {arm: lower(spec, draws, avoidance) for arm, avoidance in zip(ARMS, (True, False))}
     flown = {arm: [] for arm in ARMS}
     for first in range(0, count, PROGRESS_CHUNK):
         chunk = slice(first, min(first + PROGRESS_CHUNK, count))
@@ -277,14 +288,6 @@ def _bootstrap_rng(seed: int, *key: int) -> np.random.Generator:
     return generator(seed, BOOTSTRAP_KEY, *key)
 
 
-def _bin_rows(groups, edges, seed: int, key: int) -> list[dict]:
-    rows = []
-    for k, (group, lo, hi) in enumerate(zip(groups, edges, edges[1:])):
-        r = risk_estimate(group, _bootstrap_rng(seed, key, k))
-        rows.append({"low": lo, "high": hi, **r.to_dict()})
-    return rows
-
-
 def _separation(spec: CampaignSpec) -> dict:
     """The separation definitions a summary's numbers count."""
     if not spec.from_model:
@@ -316,8 +319,19 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
     acc = _Accumulator(plan)
     for columns in shard_columns:
         acc.add(columns)
-    risk = risk_estimate(acc.overall, _bootstrap_rng(plan.seed))
     spec = plan.spec
+    bins = {
+        "by_obstacle_speed": (acc.by_speed, spec.bins.obstacle_speed, 1),
+        "by_detection_range": (acc.by_range, spec.bins.detection_range, 2),
+    }
+    jobs = [(acc.overall, ())]
+    for groups, _, key in bins.values():
+        jobs += [(group, (key, k)) for k, group in enumerate(groups)]
+    with ThreadPoolExecutor(available_threads()) as pool:  # each estimate draws its own stream: the same bits in any order
+        estimates = list(pool.map(lambda job: risk_estimate(job[0], _bootstrap_rng(plan.seed, *job[1])).to_dict(), jobs))
+    risk = estimates[0]
+    rows = iter(estimates[1:])
+    binned = {name: [{"low": lo, "high": hi, **next(rows)} for lo, hi in zip(edges, edges[1:])] for name, (_, edges, _) in bins.items()}
     mean = {k: v / acc.weight for k, v in acc.sums.items()}
     return {
         "spec": spec.id,
@@ -325,7 +339,7 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
         "shard_size": plan.shard_size,
         "fingerprint": plan.fingerprint,
         **_separation(spec),
-        **risk.to_dict(),
+        **risk,
         "min_distance_quantiles_with": acc.quantiles("with"),
         "min_distance_quantiles_without": acc.quantiles("without"),
         "time_in_avoidance_mean": mean["time_in_avoidance"],
@@ -333,8 +347,7 @@ def summarise(plan: CampaignPlan, shard_columns) -> dict:
         "max_deviation_mean": mean["max_deviation_with"],
         "max_deviation_max": acc.maxima["max_deviation_with"],
         "extra_path_length_mean": mean["extra_path_length"],
-        "by_obstacle_speed": _bin_rows(acc.by_speed, spec.bins.obstacle_speed, plan.seed, 1),
-        "by_detection_range": _bin_rows(acc.by_range, spec.bins.detection_range, plan.seed, 2),
+        **binned,
         "min_distance_histogram": {
             "edges": MIN_DISTANCE_EDGES.tolist(),
             **{arm: acc.histograms[arm].tolist() for arm in ARMS},
@@ -577,8 +590,13 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
             progress(done + within, plan.n)
 
     if client is None:
-        for index, start, count in todo:
-            finished(index, compute_shard(spec_json, plan.seed, index, start, count, workers, chunk_done))
+        with ThreadPoolExecutor(1) as drawer:  # the next shard is drawn while this one flies (the kernel releases the GIL)
+            upcoming = drawer.submit(draw_shard, plan.spec, plan.seed, *todo[0]) if todo else None
+            for position, (index, _, _) in enumerate(todo):
+                drawn = upcoming.result()
+                if position + 1 < len(todo):
+                    upcoming = drawer.submit(draw_shard, plan.spec, plan.seed, *todo[position + 1])
+                finished(index, fly_shard(plan.spec, drawn, workers, chunk_done))
     else:
         from dask.distributed import as_completed
 
