@@ -7,7 +7,6 @@ from typing import Annotated, Literal, Union
 
 import numpy as np
 from pydantic import Field, model_validator
-from scipy.stats import truncnorm
 
 from ..spec import Positive, Spec
 
@@ -66,6 +65,8 @@ class Normal(Spec):
         return self
 
     def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        from scipy.stats import truncnorm  # only here: scipy.stats takes 0.8 s to import, and most specs draw no normal
+
         a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
         return truncnorm.rvs(a, b, loc=self.mean, scale=self.std, size=n, random_state=rng)
 
