@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from losca import simulate
 from losca.core.engine import RECORD_COLUMNS, STATE, SUMMARY
-from losca.core.kinematics import propagate_arc
+from losca.core.kinematics import half_angle_sin_cos, propagate_arc
 from losca.flight.engine import fly
 from losca.flight.lowering import lower_scenario
 from losca.flight.reference import simulate_reference
@@ -35,6 +35,14 @@ def test_arc_straight_limit_is_continuous():
         np.testing.assert_allclose(curved[:2], straight[:2], rtol=0, atol=23 * 0.01 * w * 0.01)
         assert curved[2] == pytest.approx(0.7 + w * 0.01, abs=1e-15)
     np.testing.assert_allclose(straight[:2], [1.0 + 0.23 * math.cos(0.7), 2.0 + 0.23 * math.sin(0.7)], rtol=1e-15)
+
+
+def test_a_straight_hold_skips_the_series_with_its_exact_values():
+    for h in (0.0, -0.0):
+        sin_h, cos_h, sinc = half_angle_sin_cos(h)
+        assert (sin_h, cos_h, sinc) == (0.0, 1.0, 1.0) and math.copysign(1.0, sin_h) == math.copysign(1.0, h)
+    tiny = half_angle_sin_cos(1e-300)  # the series' own branch, next to 0
+    assert tiny == (1e-300, 1.0, 1.0)
 
 
 @given(st.floats(-0.3, 0.3), st.floats(0.001, 2.0))

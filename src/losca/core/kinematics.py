@@ -11,6 +11,8 @@ _SERIES_LIMIT = 0.05  # |h| below which the Taylor series below are exact to dou
 def half_angle_sin_cos(h):
     """(sin h, cos h, sin(h)/h); by Taylor series for |h| < 0.05, where the truncation error
     (|h|^11/11! relative) lies far below double-precision rounding, so a straight hold never divides by ~0."""
+    if h == 0.0:  # what the series gives at 0, without its chain of divisions: a straight hold
+        return h, 1.0, 1.0
     if abs(h) < _SERIES_LIMIT:
         h2 = h * h
         sinc = 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0 * (1.0 - h2 / 72.0 * (1.0 - h2 / 110.0))))
