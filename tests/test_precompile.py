@@ -13,6 +13,7 @@ from numba.core.caching import UserProvidedCacheLocator
 import losca.core as core
 from losca.core.engine import simulate_rows
 from losca.laws.paper import command
+from losca.precompile import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -74,6 +75,12 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
     bare = tmp_path / "cache" / "fedcba9876543210"
     core._seed(bare)
     assert bare.is_dir() and not any(bare.iterdir())
+
+
+def test_an_unknown_target_is_one_line_and_compiles_nothing(capsys):
+    assert main(["everything"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: unknown target 'everything': choose from --ship, single, batch"]
 
 
 @pytest.mark.slow

@@ -81,13 +81,17 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status (0: compiled).
+        The exit status (0: compiled; 2: an unknown target, nothing compiled).
     """
     names = sys.argv[1:] if argv is None else argv
     if names == ["--ship"]:
         return _ship()
     if not names:
         return _compile_all()
+    unknown = [name for name in names if name not in TARGETS]
+    if unknown:
+        print(f"error: unknown target {unknown[0]!r}: choose from --ship, {', '.join(TARGETS)}", file=sys.stderr)
+        return 2
     for name in names:
         TARGETS[name]()
     return 0
