@@ -113,6 +113,37 @@ def test_batch_row_equals_single_run(scenario1):
             assert abs(row[SUMMARY.time_of_min_distance] - single.time_of_min_distance) <= 1e-9
 
 
+def test_the_thread_count_and_the_slices_change_no_bit(monkeypatch):
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.flight import engine
+
+    if engine.available_threads() < 2:
+        pytest.skip("one core: no second thread to compare with")
+    spec = load_campaign_spec("multi-intruder-v1")
+    batch = lower(spec, draw_encounters(spec, np.random.default_rng(5), 0, 37), avoidance=True)
+    one = fly(batch, threads=1)
+    monkeypatch.setattr(engine, "MAX_CHUNK", 3)  # 13 slices of 3 rows or fewer, taken in turn by 2 threads
+    two = fly(batch, threads=2)
+    for name in ("summaries", "finals", "distances"):
+        assert getattr(one, name).tobytes() == getattr(two, name).tobytes(), name
+    assert np.isfinite(one.summaries[:, SUMMARY.min_distance]).all()
+
+
+def test_the_entry_point_is_compiled_without_flying(scenario1):
+    from losca.core.dispatch import specialisation
+    from losca.core.engine import simulate_batch
+    from losca.flight.engine import _kernel_arguments
+
+    batch = lower_scenario(scenario1, obstacle_speed=18.0)
+    arguments = _kernel_arguments(batch, record=False)
+    summaries = arguments[-3]
+    summaries[:] = -7.0
+    entry = specialisation(simulate_batch, batch.law.key, *arguments)
+    assert (summaries == -7.0).all()
+    entry(*arguments)
+    assert summaries[0, SUMMARY.min_distance] == pytest.approx(run(batch).min_distance, abs=1e-9)
+
+
 def test_same_input_same_bits(scenario2):
     a, b = simulate(scenario2), simulate(scenario2)
     for name in RECORD_COLUMNS:

@@ -11,7 +11,7 @@ import pytest
 from numba.core.caching import UserProvidedCacheLocator
 
 import losca.core as core
-from losca.core.engine import simulate_rows
+from losca.core.engine import simulate_batch
 from losca.laws.paper import command
 from losca.precompile import main
 
@@ -48,7 +48,7 @@ def test_the_shipped_folders_are_where_numba_looks(tmp_path, monkeypatch):
     from numba.core import config
 
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
-    for function, name in ((simulate_rows, "core"), (command, "laws")):
+    for function, name in ((simulate_batch, "core"), (command, "laws")):
         locator = UserProvidedCacheLocator.from_function(function.py_func, function.py_func.__code__.co_filename)
         assert Path(locator.get_cache_path()) == tmp_path / core.subfolder(name)
 
@@ -60,17 +60,17 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
     monkeypatch.setattr(core, "PACKAGE", package)
     shipped = package / core.SHIPPED / "0123456789abcdef"
     (shipped / "core").mkdir(parents=True)
-    (shipped / "core" / "engine.simulate_rows-1.py311.nbi").write_bytes(b"index")
+    (shipped / "core" / "engine.simulate_batch-1.py311.nbi").write_bytes(b"index")
     (shipped / "laws").mkdir()
     (shipped / "laws" / "paper.command-1.py311.1.nbc").write_bytes(b"data")
     folder = tmp_path / "cache" / "0123456789abcdef"
     core._seed(folder)
     assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.nb?")) == sorted(
-        [f"{core.subfolder('core')}/engine.simulate_rows-1.py311.nbi", f"{core.subfolder('laws')}/paper.command-1.py311.1.nbc"]
+        [f"{core.subfolder('core')}/engine.simulate_batch-1.py311.nbi", f"{core.subfolder('laws')}/paper.command-1.py311.1.nbc"]
     )
     assert [p.name for p in folder.parent.iterdir()] == [folder.name]  # no staging folder left behind
     core._seed(folder)  # a second process that lost the race leaves the first one's copy as it was
-    assert (folder / core.subfolder("core") / "engine.simulate_rows-1.py311.nbi").read_bytes() == b"index"
+    assert (folder / core.subfolder("core") / "engine.simulate_batch-1.py311.nbi").read_bytes() == b"index"
     assert [p.name for p in folder.parent.iterdir()] == [folder.name]
     bare = tmp_path / "cache" / "fedcba9876543210"
     core._seed(bare)
@@ -80,7 +80,7 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
 def test_an_unknown_target_is_one_line_and_compiles_nothing(capsys):
     assert main(["everything"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: unknown target 'everything': choose from --ship, single, batch"]
+    assert err == ["error: unknown target 'everything': choose from --ship, paper"]
 
 
 @pytest.mark.slow
@@ -92,7 +92,7 @@ def test_a_fresh_install_of_the_wheel_compiles_nothing_for_its_first_flights(tmp
     assert build.returncode == 0, build.stderr
     (wheel,) = (tmp_path / "wheel").glob("losca-*.whl")
     shipped = [n for n in zipfile.ZipFile(wheel).namelist() if n.startswith(f"losca/{core.SHIPPED}/") and n.endswith(".nbi")]
-    assert any("simulate_rows" in n for n in shipped) and any("simulate_batch" in n for n in shipped)
+    assert any("simulate_batch" in n for n in shipped)
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(wheel)], check=True)
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}

@@ -9,7 +9,7 @@ in the wheel, and the first ``losca`` command after the install starts its cache
 its argument types, numba's and Python's versions and the CPU, so kernels compiled for anything else
 are not used: they are then compiled at their first call, as without this step.
 
-Each target is compiled in a process of its own, all at once (one per core).
+Each target is compiled in a process of its own, all at once.
 """
 
 from __future__ import annotations
@@ -25,25 +25,22 @@ import numpy as np
 __all__ = ["TARGETS", "main"]
 
 
-def _single() -> None:
-    """The paper law's one-row kernel (``simulate_rows``): what ``losca run`` and ``reproduce`` fly."""
+def _paper() -> None:
+    """The paper law's kernel (``simulate_batch``, no further intruders) and the draws' kernels: what
+    ``losca run``, ``reproduce`` and ``campaign straight-line-v1`` fly (a single run and a batch
+    share one kernel)."""
+    from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from .flight.engine import run_batch
     from .flight.sim import simulate
     from .scenarios import load_scenario
 
     simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0)
-
-
-def _batch() -> None:
-    """The paper law's parallel batch kernel (``simulate_batch``): what ``losca campaign`` flies."""
-    from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
-    from .flight.engine import run_batch
-
     spec = load_campaign_spec("straight-line-v1")
     draws = draw_encounters(spec, np.random.default_rng(0), 0, 2)
     run_batch(lower(spec, draws, avoidance=True))
 
 
-TARGETS = {"single": _single, "batch": _batch}
+TARGETS = {"paper": _paper}
 """What is compiled ahead: name -> the flight that compiles it."""
 
 

@@ -134,18 +134,17 @@ def _law_rule(key):
 
 
 def specialisation(dispatcher, key: str, *args):
-    """The compiled entry point of ``dispatcher`` for the literal law key ``key``, compiled on ``args``
-    (the full argument list, ``key`` first) if need be; among several (one per type of the other
-    arguments), the one compiled for ``args``' types.
+    """The compiled entry point of ``dispatcher`` for the literal law key ``key``, for ``args``' types
+    (the full argument list, ``key`` first), compiled (or loaded from the cache) if need be, without
+    running it.
 
-    Python loops that call a kernel every step (the 6-DOF loop) call this entry point instead of the
-    dispatcher: numba's literal dispatch costs about 19 ms a call from Python, the entry point 1 us.
+    Python loops that call a kernel every step (the 6-DOF loop) and the threads that fly a batch's
+    slices call this entry point instead of the dispatcher: numba's literal dispatch costs about 19 ms
+    a call from Python, the entry point 1 us.
     """
     wanted = (types.literal(key), *(typeof(a) for a in args[1:]))
-    for attempt in range(2):
-        for signature, compiled in dispatcher.overloads.items():
-            if tuple(signature) == wanted:
-                return compiled.entry_point
-        if attempt == 0:
-            dispatcher(*args)
-    raise RuntimeError(f"no compiled {dispatcher.__name__} for the argument types {wanted}")
+    for signature, compiled in dispatcher.overloads.items():
+        if tuple(signature) == wanted:
+            return compiled.entry_point
+    dispatcher.compile(wanted)
+    return dispatcher.overloads[wanted].entry_point

@@ -12,7 +12,7 @@ whose layout is declared once below (or in the module that owns it) and indexed 
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
@@ -815,12 +815,12 @@ def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t
         )  # fmt: skip
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, nogil=True)
 def simulate_batch(
     law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
     distances,
 ):
-    """Fly every row with :func:`simulate_kernel`, in parallel over encounters: the one entry point.
+    """Fly every row with :func:`simulate_kernel`, in this thread and without the GIL: the one entry point.
 
     Every group argument is a 2-D array with one row per encounter (layouts as in
     :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
@@ -829,22 +829,9 @@ def simulate_batch(
     ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``, or None
     for none (a kernel compiled without their code). ``records`` is (N, n_steps + 1, len(RECORD)) to
     record, (N, 0, len(RECORD)) not to. ``distances`` (N, 1 + J) receives the minimum distance to each
-    intruder (NaN past a row's count). :func:`simulate_rows` is the same loop in one thread.
+    intruder (NaN past a row's count). Rows are independent: ``losca.flight.engine.fly`` runs slices
+    of one batch on several threads, and a single run is a one-row batch.
     """
-    literally(law)
-    memory = law_memory(law)
-    for j in prange(x0.shape[0]):
-        _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
-                 records, summaries, finals, distances)  # fmt: skip
-
-
-@njit(cache=True, nogil=True)
-def simulate_rows(
-    law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
-    distances,
-):
-    """:func:`simulate_batch` in one thread, without the parallel machinery (cheaper to compile: the
-    single runs' entry point)."""
     literally(law)
     memory = law_memory(law)
     for j in range(x0.shape[0]):

@@ -123,7 +123,7 @@ def compute_shard(
     start, count : int
         Global number of the shard's first encounter, and its encounters.
     threads : int, optional
-        Numba threads.
+        Threads.
     progress : callable, optional
         Called with the number of encounters (both arms) finished, after every chunk of
         :data:`PROGRESS_CHUNK`.
@@ -522,7 +522,7 @@ def run_campaign(
     force : bool
         Start afresh in a folder that holds a campaign or other files (losca's own files are replaced).
     workers : int, optional
-        Local backend: numba threads (default all cores). Dask ``local``: worker processes.
+        Local backend: threads (default all cores). Dask ``local``: worker processes.
     dask : str, optional
         ``"local"`` for a :class:`dask.distributed.LocalCluster`, or a scheduler address.
     progress : callable, optional

@@ -70,7 +70,7 @@ def compare_laws(
     seed : int
         Seed of the draws.
     threads : int, optional
-        Numba threads.
+        Threads.
     progress : callable, optional
         Called with the encounter-law pairs flown so far (of ``n * len(laws)``).
 

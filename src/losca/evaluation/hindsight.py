@@ -72,7 +72,7 @@ def fly_family(spec: CampaignSpec, draws, sensor: SensorSpec | None = None, dura
     durations : sequence of float
         Turn durations [s].
     threads : int, optional
-        Numba threads.
+        Threads.
 
     Yields
     ------
@@ -103,7 +103,7 @@ def hindsight_bound(
     durations : sequence of float
         Turn durations of the family [s], each flown to both sides.
     threads : int, optional
-        Numba threads.
+        Threads.
     progress : callable, optional
         Called with the encounter-manoeuvre pairs flown so far (of ``n * 2 * len(durations)``).
 

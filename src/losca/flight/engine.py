@@ -6,13 +6,14 @@ bench and the 6-DOF check fly batches built by :mod:`losca.flight.lowering`.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
 
 from ..core.dispatch import specialisation
-from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch, simulate_rows
+from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
 from ..errors import ParameterError
 from .laws import LawChoice
 
@@ -22,12 +23,17 @@ __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_ba
 _ENTRY_POINTS: dict = {}
 """The compiled batch kernel by (law key, no further intruders): every other argument's type is fixed by :func:`fly`."""
 
+CHUNKS_PER_THREAD = 8
+"""A batch is cut into about this many slices per thread, taken by whichever thread is free."""
+MAX_CHUNK = 64
+"""The most rows in one slice [rows]."""
+
 RECORD_MEMORY_LIMIT = 2 * 2**30
 """The most memory a recorded run's time series may take [bytes]; estimated before allocating."""
 
 
 def available_threads() -> int:
-    """Threads numba may use on this machine."""
+    """Threads a batch may fly on (numba's ``NUMBA_NUM_THREADS``: every core unless set)."""
     return int(numba.config.NUMBA_NUM_THREADS)
 
 
@@ -121,14 +127,14 @@ class Flown:
 
 
 def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown:
-    """Fly every encounter of ``batch`` in parallel (``threads`` numba threads; default all).
+    """Fly every encounter of ``batch`` in parallel (``threads`` threads; default all).
 
     Parameters
     ----------
     batch : Batch
         Lowered encounters.
     threads : int, optional
-        Numba threads, 1 to :func:`available_threads`.
+        Threads, 1 to :func:`available_threads`.
     record : bool
         Record every encounter's time series at the control rate (memory: N (n_steps + 1) 22 floats).
 
@@ -147,12 +153,20 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
             f"recording {n} run(s) of {batch.n_steps} control periods needs {need:.3g} GiB (limit {RECORD_MEMORY_LIMIT / 2**30:g} GiB);"
             " shorten simulation.horizon or lower simulation.control_rate"
         )
-    summaries = np.empty((n, len(SUMMARY)))
-    finals = np.empty((n, len(STATE)))
-    records = np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD)))
+    arguments = _kernel_arguments(batch, record)
+    kernel = (batch.law.key, batch.intruders is None)
+    if kernel not in _ENTRY_POINTS:
+        _ENTRY_POINTS[kernel] = specialisation(simulate_batch, batch.law.key, *arguments)
+    _fly_slices(_ENTRY_POINTS[kernel], arguments, n, threads)
+    *_, records, summaries, finals, distances = arguments
+    return Flown(summaries, finals, records if record else None, distances)
+
+
+def _kernel_arguments(batch: Batch, record: bool) -> tuple:
+    """:func:`~losca.core.engine.simulate_batch`'s arguments for ``batch``, its outputs allocated (not filled)."""
+    n = len(batch)
     intruders = None if batch.intruders is None else np.ascontiguousarray(batch.intruders, dtype=np.float64).reshape(n, -1, len(INTRUDER))
-    distances = np.empty((n, 1 + (0 if intruders is None else intruders.shape[1])))
-    arguments = (
+    return (
         batch.law.key,
         *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
         np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
@@ -163,22 +177,31 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         int(batch.n_steps),
         np.zeros(n),
         np.ascontiguousarray(batch.seeds, dtype=np.uint64),
-        records,
-        summaries,
-        finals,
-        distances,
+        np.empty((n, batch.n_steps + 1 if record else 0, len(RECORD))),
+        np.empty((n, len(SUMMARY))),
+        np.empty((n, len(STATE))),
+        np.empty((n, 1 + (0 if intruders is None else intruders.shape[1]))),
     )
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
-        entry = simulate_rows if n == 1 else simulate_batch
-        kernel = (entry, batch.law.key, intruders is None)
-        if kernel not in _ENTRY_POINTS:
-            _ENTRY_POINTS[kernel] = specialisation(entry, batch.law.key, *arguments)
-        _ENTRY_POINTS[kernel](*arguments)
-    finally:
-        numba.set_num_threads(previous)
-    return Flown(summaries, finals, records if record else None, distances)
+
+
+def _fly_slices(entry, arguments: tuple, n: int, threads: int) -> None:
+    """Fly rows [0, n) of ``arguments`` on ``threads`` threads, each taking the next free slice (the
+    kernel releases the GIL; rows are independent, so the bits do not depend on who flies which)."""
+    if threads == 1 or n == 1:
+        entry(*arguments)
+        return
+    size = max(1, min(MAX_CHUNK, -(-n // (threads * CHUNKS_PER_THREAD))))
+    starts = iter(range(0, n, size))
+
+    def fly_free_slices() -> None:
+        for start in starts:
+            rows = slice(start, min(start + size, n))
+            entry(*(a[rows] if isinstance(a, np.ndarray) else a for a in arguments))
+
+    workers = min(threads, -(-n // size))
+    with ThreadPoolExecutor(workers) as pool:
+        for done in [pool.submit(fly_free_slices) for _ in range(workers)]:
+            done.result()
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,7 +263,7 @@ def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
     batch : Batch
         Lowered encounters.
     threads : int, optional
-        Numba threads (default all).
+        Threads (default all).
 
     Returns
     -------
