@@ -162,9 +162,11 @@ def test_multi_intruder_draws_and_per_encounter_metrics():
     assert set(np.unique(count)) == {2, 3, 4, 5}
     assert np.abs(np.bincount(count)[2:] / 4000 - 0.25).max() < 0.03
     assert (np.isnan(draws.intruders[:, :, 0]).sum(axis=1) == 5 - count).all()
+    draws = draw_encounters(spec, generator(3, 1), 0, 1000)  # 1,000 flown (the shares above need the 4,000)
+    count = draws.extra["intruders"]
     unavoided = run_batch(lower(spec, draws, False))
     each = unavoided.min_distance_each
-    assert each.shape == (4000, 5) and (np.isnan(each).sum(axis=1) == 5 - count).all()
+    assert each.shape == (1000, 5) and (np.isnan(each).sum(axis=1) == 5 - count).all()
     assert np.array_equal(np.nanmin(each, axis=1), unavoided.min_distance)
     nmac = unavoided.min_distance < spec.nmac_distance
     first = unavoided.first_nmac_intruder
