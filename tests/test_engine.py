@@ -1,6 +1,7 @@
 """Zero-order-hold engine: exact arcs, the continuous reference, batch == single, determinism."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -127,6 +128,22 @@ def test_the_thread_count_and_the_slices_change_no_bit(monkeypatch):
     for name in ("summaries", "finals", "distances"):
         assert getattr(one, name).tobytes() == getattr(two, name).tobytes(), name
     assert np.isfinite(one.summaries[:, SUMMARY.min_distance]).all()
+
+
+def test_an_error_in_one_slice_stops_the_other_threads():
+    from losca.flight.engine import _fly_slices
+
+    flown = []
+
+    def entry(rows):
+        flown.append(len(rows))
+        if len(flown) == 3:
+            raise FloatingPointError("slice 3")
+        time.sleep(0.01)  # the other thread takes its next slice meanwhile
+
+    with pytest.raises(FloatingPointError, match="slice 3"):
+        _fly_slices(entry, (np.zeros(1000),), 1000, 2)  # 16 slices of 63 rows or fewer
+    assert 3 <= len(flown) <= 4 and sum(flown) < 1000
 
 
 def test_the_entry_point_is_compiled_without_flying(scenario1):

@@ -6,6 +6,8 @@ bench and the 6-DOF check fly batches built by :mod:`losca.flight.lowering`.
 
 from __future__ import annotations
 
+import math
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
@@ -186,22 +188,34 @@ def _kernel_arguments(batch: Batch, record: bool) -> tuple:
 
 def _fly_slices(entry, arguments: tuple, n: int, threads: int) -> None:
     """Fly rows [0, n) of ``arguments`` on ``threads`` threads, each taking the next free slice (the
-    kernel releases the GIL; rows are independent, so the bits do not depend on who flies which)."""
+    kernel releases the GIL; rows are independent, so the bits do not depend on who flies which).
+    An error or Ctrl-C stops every thread after the slice it is flying."""
     if threads == 1 or n == 1:
         entry(*arguments)
         return
-    size = max(1, min(MAX_CHUNK, -(-n // (threads * CHUNKS_PER_THREAD))))
+    size = max(1, min(MAX_CHUNK, math.ceil(n / (threads * CHUNKS_PER_THREAD))))
     starts = iter(range(0, n, size))
+    stop = threading.Event()
 
     def fly_free_slices() -> None:
-        for start in starts:
-            rows = slice(start, min(start + size, n))
-            entry(*(a[rows] if isinstance(a, np.ndarray) else a for a in arguments))
+        try:
+            for start in starts:
+                if stop.is_set():
+                    return
+                rows = slice(start, min(start + size, n))
+                entry(*(a[rows] if isinstance(a, np.ndarray) else a for a in arguments))
+        except BaseException:
+            stop.set()
+            raise
 
-    workers = min(threads, -(-n // size))
+    workers = min(threads, math.ceil(n / size))
     with ThreadPoolExecutor(workers) as pool:
-        for done in [pool.submit(fly_free_slices) for _ in range(workers)]:
-            done.result()
+        try:
+            for done in [pool.submit(fly_free_slices) for _ in range(workers)]:
+                done.result()
+        except BaseException:
+            stop.set()
+            raise
 
 
 @dataclass(frozen=True, eq=False)
