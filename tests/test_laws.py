@@ -171,10 +171,10 @@ def test_turn_law_turns_at_the_full_rate_then_holds_the_heading(scenario1):
     assert np.unwrap(left["psi_r"])[-1] - left["psi_r"][0] > 0.9
 
 
-def _fly_escape(bearing_of_t, seconds=20.0, dt=0.02):
+def _fly_escape(bearing_of_t, seconds=20.0, dt=0.02, **params):
     from losca.flight.laws import make_law
 
-    law = make_law("escape")
+    law = make_law("escape", **params)
     command, params = law.law.command, tuple(float(v) for v in law.row())
     memory = tuple(float(v) for v in law.law.memory.values())
     out = []
@@ -192,10 +192,11 @@ def _fly_escape(bearing_of_t, seconds=20.0, dt=0.02):
 def test_escape_turns_as_its_table_says_then_flies_the_tangent(offset_deg, rate, turn, duration):
     """The table's cell from the relative bearing, mirrored by the drift's sign, and the drift rate (fast
     above 0.006 rad/s): a bearing 15 deg right drifting left turns right for 7 s, its mirror image left;
-    45 deg left drifting on fast turns right for 4 s, drifting slowly left for 10 s."""
+    45 deg left drifting on fast turns right for 4 s, drifting slowly left for 10 s (``early`` = wait:
+    nothing is commanded before the decision)."""
     from losca.laws.escape import FULL_RATE
 
-    run = _fly_escape(lambda t: math.radians(offset_deg) + rate * t)
+    run = _fly_escape(lambda t: math.radians(offset_deg) + rate * t, early="wait")
     turning = np.abs(run[:, 1]) == FULL_RATE
     assert turning.any() and np.all(np.sign(run[turning, 1]) == turn)
     start, end = run[turning, 0][0], run[turning, 0][-1]
@@ -204,6 +205,28 @@ def test_escape_turns_as_its_table_says_then_flies_the_tangent(offset_deg, rate,
     assert start < 2.05 and np.all(run[run[:, 0] < start, 1] == 0.0)
     after = run[run[:, 0] > end + 0.03, 1]
     assert after.size and np.all(np.abs(after) < 10.0)
+
+
+@pytest.mark.parametrize(("offset_deg", "rate"), [(75.0, 0.002), (75.0, -0.002), (-120.0, 0.003), (15.0, 0.002), (45.0, 0.01)])
+def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_direction(offset_deg, rate):
+    """``early`` = turn: 75 deg left, the table's slow cells turn right whichever way the bearing drifts,
+    so the turn begins at the first bearing instead of at the decision and ends when it would have ended;
+    120 deg right, left. 15 deg left the two drift signs turn opposite ways: nothing before the decision,
+    the same run as ``early`` = wait. 45 deg left the slow cells turn left, and a fast drift then decides
+    a right turn: left from the first bearing, right from the decision."""
+    from losca.laws.escape import BINS, COMMITTED, FULL_RATE
+
+    def bearing(t):
+        return math.radians(offset_deg) + rate * t
+
+    early, waiting = _fly_escape(bearing), _fly_escape(bearing, early="wait")
+    committed = COMMITTED[int((math.radians(offset_deg) + math.pi) // (2.0 * math.pi / BINS))]
+    assert committed == {75.0: -1.0, -120.0: 1.0, 15.0: 0.0, 45.0: 1.0}[offset_deg]
+    decided = waiting[np.abs(waiting[:, 1]) == FULL_RATE, 0][0]
+    before = early[:, 0] < decided
+    assert decided > 0.02
+    np.testing.assert_array_equal(early[before, 1], committed * FULL_RATE)
+    np.testing.assert_array_equal(early[~before], waiting[~before])
 
 
 @pytest.mark.slow

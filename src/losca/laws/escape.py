@@ -2,8 +2,9 @@
 
 The table (:data:`TABLE`) was derived on the design specs by ``benchmarks/escape_table.py``: for each
 cell of the relative bearing and of the bearing's drift rate, the turn that the hindsight bound
-(:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there. See docs/laws.md,
-"escape".
+(:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there. Where the table's
+slow-drift cells turn the same way whichever way the bearing drifts (:data:`COMMITTED`), the turn
+begins at the first bearing instead of waiting for the drift's sign. See docs/laws.md, "escape".
 """
 
 import math
@@ -13,7 +14,7 @@ from numba import njit
 
 from ..core.geometry import wrap_angle
 from ..core.laws import drift_decided, paper_law, track_bearing
-from ..flight.laws import Law
+from ..flight.laws import Law, Param
 from ._common import BETA, K
 from .sided import LAW as SIDED
 from .sided import RATE_PRIOR
@@ -56,6 +57,23 @@ _DIRECTION = np.array([row[0] for row in TABLE])
 _DURATION = np.array([float(row[1]) for row in TABLE])
 
 
+def _committed() -> np.ndarray:
+    directions = np.zeros(BINS)
+    for i in range(BINS):
+        drifting_counter_clockwise = _DIRECTION[2 * i]
+        drifting_clockwise = -_DIRECTION[2 * (BINS - 1 - i)]  # the mirror image of cell i is cell BINS - 1 - i
+        if drifting_counter_clockwise == drifting_clockwise:
+            directions[i] = drifting_counter_clockwise
+    return directions
+
+
+COMMITTED = _committed()
+"""Per relative-bearing cell (not mirrored: 12 cells of 30 deg over (-pi, pi]), the turn's absolute
+direction (+1: counter-clockwise, to the left) that the table's slow-drift cells give for a bearing
+drifting either way, 0 where they differ: the turn that ``early = "turn"`` begins at the first bearing,
+before the drift is known. A collision course drifts slowly, so these are the cells that decide an NMAC."""
+
+
 @njit(cache=True)
 def table_cell(relative, rate):
     """The table's cell for a relative bearing [rad] (bearing less own heading) and a bearing rate [rad/s]."""
@@ -71,25 +89,29 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
 
     The bearing and its rate are Kalman-filtered as in ``sided``, and the decision is taken when
     ``sided`` takes its side: once the rate is ``confidence`` standard deviations from zero or after
-    ``wait`` s. params (k [1/s], beta [rad], sigma [rad], walk [rad^2/s^3], confidence, wait [s]).
+    ``wait`` s. With ``early`` = turn, a full-rate turn in the direction :data:`COMMITTED` gives for the
+    first bearing's cell is flown from that bearing until the decision (nothing where it gives 0).
+    params (k [1/s], beta [rad], sigma [rad], walk [rad^2/s^3], confidence, wait [s], early (0: turn, 1: wait)).
     """
-    k, beta, sigma, walk, confidence, wait = params
-    direction, until, engaged, first, lam, rate, p00, p01, p11, last, count = memory
+    k, beta, sigma, walk, confidence, wait, early = params
+    direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed = memory
     lam, rate, p00, p01, p11, last, count = track_bearing(bearing, stamp, lam, rate, p00, p01, p11, last, count, sigma * sigma, walk, RATE_PRIOR)
     if active == 0.0:
-        return 0.0, (0.0, 0.0, 0.0, -math.inf, lam, rate, p00, p01, p11, last, count)
+        return 0.0, (0.0, 0.0, 0.0, -math.inf, lam, rate, p00, p01, p11, last, count, 0.0)
     if engaged == 0.0:
         if count == 0.0 or valid == 0.0:
-            return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+            return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
         if first == -math.inf:
             first = t
+            if early == 0.0:
+                committed = COMMITTED[min(max(int((wrap_angle(lam - psi_r) + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1)]
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
-            return 0.0, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+            return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
         cell = table_cell(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
         direction = (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell]
         until = t + _DURATION[cell]
         engaged = 1.0
-    state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count)
+    state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
     if direction == 0.0:
         return 0.0, state
     if t < until:
@@ -104,7 +126,9 @@ LAW = Law(
     params={
         "k": K, "beta": BETA,
         "sigma": SIDED.params["sigma"], "walk": SIDED.params["walk"], "confidence": SIDED.params["confidence"], "wait": SIDED.params["wait"],
+        "early": Param("turn", doc="at the first bearing, begin the turn COMMITTED gives (turn) or hold until the decision (wait: the law of losca 0.2)",
+                       choices=("turn", "wait")),
     },
     memory={"direction": 0.0, "until": 0.0, "engaged": 0.0, "first": -math.inf, "bearing": 0.0, "rate": 0.0,
-            "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0},
+            "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0, "committed": 0.0},
 )  # fmt: skip
