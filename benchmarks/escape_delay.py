@@ -1,0 +1,80 @@
+"""What waiting for the drift costs the `escape` law (a design tool, never a test).
+
+    python benchmarks/escape_delay.py [--n 5000] [--seed 2] [--sensor ideal]
+
+Flies, on draws of the design spec ``fast-traffic-design-v1``, a FULL-INFORMATION user law that reads
+`escape`'s table (``losca.laws.escape.TABLE``) with the exact relative bearing and bearing rate a fixed
+delay after the switch-on, turns as the cell says and then holds the heading reached, for each delay of
+``DELAYS``; beside it the LOS-only `escape` as it is (``early`` = turn) and as it was in losca 0.2
+(``early`` = wait). Prints the comparison table (docs/laws.md, "escape").
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from numba import njit
+
+from losca import Law, Param
+from losca.core.geometry import wrap_angle
+from losca.evaluation.compare import compare_laws, compare_markdown
+from losca.evaluation.encounters import load_campaign_spec
+from losca.flight.laws import FULL_INFO, make_law, register_law
+from losca.flight.sensors import sensor_profile
+from losca.laws.escape import _DIRECTION, _DURATION, table_cell
+from losca.laws.turn import FULL_RATE
+
+SPEC = "fast-traffic-design-v1"
+DELAYS = (0.0, 0.5, 1.0, 2.0)
+
+
+@njit(cache=True)
+def delayed_table(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obstacle_vy, active, params, memory):
+    """The table's turn for the exact geometry ``delay`` s after the switch-on, then the heading held."""
+    delay, k = params
+    first, direction, until, hold = memory
+    if active == 0.0:
+        return 0.0, memory
+    if first == -math.inf:
+        first = t
+    if math.isnan(direction):
+        if t - first < delay:
+            return 0.0, (first, direction, until, hold)
+        vx, vy = obstacle_vx - v_r * math.cos(psi_r), obstacle_vy - v_r * math.sin(psi_r)
+        rate = (rel_x * vy - rel_y * vx) / (rel_x * rel_x + rel_y * rel_y)
+        cell = table_cell(wrap_angle(math.atan2(rel_y, rel_x) - psi_r), rate)
+        direction = (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell]
+        until = t + _DURATION[cell]
+    if direction == 0.0:
+        return 0.0, (first, direction, until, hold)
+    if t < until:
+        return direction * FULL_RATE, (first, direction, until, math.nan)
+    if math.isnan(hold):
+        hold = psi_r
+    return k * wrap_angle(hold - psi_r), (first, direction, until, hold)
+
+
+DELAYED_TABLE = Law(
+    "escape-table-delayed", delayed_table, FULL_INFO, "escape's table read with the exact geometry `delay` s after the switch-on",
+    params={"delay": Param(0.0, 0.0, 60.0, "s", "time from the switch-on to the decision"),
+            "k": Param(10.0, 1e-3, 1e3, "1/s", "gain that holds the heading reached")},
+    memory={"first": -math.inf, "direction": math.nan, "until": 0.0, "hold": math.nan},
+)  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=5000)
+    parser.add_argument("--seed", type=int, default=2)
+    parser.add_argument("--sensor", default="ideal")
+    args = parser.parse_args()
+    register_law(DELAYED_TABLE)
+    spec = load_campaign_spec(SPEC)
+    laws = [make_law("escape"), make_law("escape", early="wait")] + [make_law(DELAYED_TABLE.name, delay=d) for d in DELAYS]
+    results = compare_laws(spec, laws, sensor_profile(args.sensor), args.n, args.seed)
+    print(compare_markdown(spec, args.sensor, args.n, args.seed, results))
+
+
+if __name__ == "__main__":
+    main()
