@@ -214,13 +214,13 @@ def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_dir
     120 deg right, left. 15 deg left the two drift signs turn opposite ways: nothing before the decision,
     the same run as ``early`` = wait. 45 deg left the slow cells turn left, and a fast drift then decides
     a right turn: left from the first bearing, right from the decision."""
-    from losca.laws.escape import BINS, COMMITTED, FULL_RATE
+    from losca.laws.escape import COMMITTED, FULL_RATE, bearing_bin
 
     def bearing(t):
         return math.radians(offset_deg) + rate * t
 
     early, waiting = _fly_escape(bearing), _fly_escape(bearing, early="wait")
-    committed = COMMITTED[int((math.radians(offset_deg) + math.pi) // (2.0 * math.pi / BINS))]
+    committed = COMMITTED[bearing_bin(math.radians(offset_deg))]
     assert committed == {75.0: -1.0, -120.0: 1.0, 15.0: 0.0, 45.0: 1.0}[offset_deg]
     decided = waiting[np.abs(waiting[:, 1]) == FULL_RATE, 0][0]
     before = early[:, 0] < decided

@@ -75,10 +75,15 @@ before the drift is known. A collision course drifts slowly, so these are the ce
 
 
 @njit(cache=True)
+def bearing_bin(relative):
+    """The relative-bearing bin (0 to BINS - 1, 30 deg each from -pi) of a relative bearing [rad]."""
+    return min(max(int((relative + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1)
+
+
+@njit(cache=True)
 def table_cell(relative, rate):
     """The table's cell for a relative bearing [rad] (bearing less own heading) and a bearing rate [rad/s]."""
-    mirrored = (1.0 if rate >= 0.0 else -1.0) * relative
-    return 2 * min(max(int((mirrored + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1) + (1 if abs(rate) >= SPLIT else 0)
+    return 2 * bearing_bin((1.0 if rate >= 0.0 else -1.0) * relative) + (1 if abs(rate) >= SPLIT else 0)
 
 
 @njit(cache=True)
@@ -104,7 +109,7 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
         if first == -math.inf:
             first = t
             if early == 0.0:
-                committed = COMMITTED[min(max(int((wrap_angle(lam - psi_r) + math.pi) // (2.0 * math.pi / BINS)), 0), BINS - 1)]
+                committed = COMMITTED[bearing_bin(wrap_angle(lam - psi_r))]
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
         cell = table_cell(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
