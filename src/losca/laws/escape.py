@@ -131,8 +131,9 @@ LAW = Law(
     params={
         "k": K, "beta": BETA,
         "sigma": SIDED.params["sigma"], "walk": SIDED.params["walk"], "confidence": SIDED.params["confidence"], "wait": SIDED.params["wait"],
-        "early": Param("turn", doc="at the first bearing, begin the turn COMMITTED gives (turn) or hold until the decision (wait: the law of losca 0.2)",
-                       choices=("turn", "wait")),
+        "early": Param("turn", choices=("turn", "wait"),
+                       doc="turn: at the first bearing, begin the full-rate turn that the table's slow cells give for either drift, where they agree; "
+                           "wait: command nothing until the decision (the law of losca 0.2)"),
     },
     memory={"direction": 0.0, "until": 0.0, "engaged": 0.0, "first": -math.inf, "bearing": 0.0, "rate": 0.0,
             "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0, "committed": 0.0},
