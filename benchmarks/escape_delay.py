@@ -22,7 +22,7 @@ from losca.evaluation.compare import compare_laws, compare_markdown
 from losca.evaluation.encounters import load_campaign_spec
 from losca.flight.laws import FULL_INFO, make_law, register_law
 from losca.flight.sensors import sensor_profile
-from losca.laws.escape import _DIRECTION, _DURATION, table_cell
+from losca.laws.escape import table_turn
 from losca.laws.turn import FULL_RATE
 
 SPEC = "fast-traffic-design-v1"
@@ -43,9 +43,8 @@ def delayed_table(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obsta
             return 0.0, (first, direction, until, hold)
         vx, vy = obstacle_vx - v_r * math.cos(psi_r), obstacle_vy - v_r * math.sin(psi_r)
         rate = (rel_x * vy - rel_y * vx) / (rel_x * rel_x + rel_y * rel_y)
-        cell = table_cell(wrap_angle(math.atan2(rel_y, rel_x) - psi_r), rate)
-        direction = (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell]
-        until = t + _DURATION[cell]
+        direction, duration = table_turn(wrap_angle(math.atan2(rel_y, rel_x) - psi_r), rate)
+        until = t + duration
     if direction == 0.0:
         return 0.0, (first, direction, until, hold)
     if t < until:

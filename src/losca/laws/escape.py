@@ -87,6 +87,14 @@ def table_cell(relative, rate):
 
 
 @njit(cache=True)
+def table_turn(relative, rate):
+    """(direction, duration [s]): the table's turn for a relative bearing [rad] and a bearing rate [rad/s],
+    its direction absolute (+1: counter-clockwise, to the left; 0: no turn)."""
+    cell = table_cell(relative, rate)
+    return (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell], _DURATION[cell]
+
+
+@njit(cache=True)
 def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
     """A full-rate turn of the table's direction and duration, then omega_ca = -k (eta_s + s beta) with
     s the sign of the filtered lambda_dot [rad/s]; where the table says no turn, omega_ca = 0 (the task
@@ -112,9 +120,8 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
                 committed = COMMITTED[bearing_bin(wrap_angle(lam - psi_r))]
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
-        cell = table_cell(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
-        direction = (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell]
-        until = t + _DURATION[cell]
+        direction, duration = table_turn(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
+        until = t + duration
         engaged = 1.0
     state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
     if direction == 0.0:
