@@ -87,11 +87,12 @@ def table_cell(relative, rate):
 
 
 @njit(cache=True)
-def table_turn(relative, rate):
-    """(direction, duration [s]): the table's turn for a relative bearing [rad] and a bearing rate [rad/s],
-    its direction absolute (+1: counter-clockwise, to the left; 0: no turn)."""
+def table_turn(relative, rate, directions=_DIRECTION, durations=_DURATION):
+    """(direction, duration [s]): the turn of a table (default :data:`TABLE`, as its two columns) for a
+    relative bearing [rad] and a bearing rate [rad/s], its direction absolute (+1: counter-clockwise, to
+    the left; 0: no turn)."""
     cell = table_cell(relative, rate)
-    return (1.0 if rate >= 0.0 else -1.0) * _DIRECTION[cell], _DURATION[cell]
+    return (1.0 if rate >= 0.0 else -1.0) * directions[cell], durations[cell]
 
 
 @njit(cache=True)
@@ -106,6 +107,13 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
     first bearing's cell is flown from that bearing until the decision (nothing where it gives 0).
     params (k [1/s], beta [rad], sigma [rad], walk [rad^2/s^3], confidence, wait [s], early (0: turn, 1: wait)).
     """
+    return fly_table(COMMITTED, _DIRECTION, _DURATION, t, psi_r, v_r, bearing, stamp, valid, active, params, memory)
+
+
+@njit(cache=True)
+def fly_table(committed_turns, directions, durations, t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """:func:`command` with its early turns (``committed_turns``, as :data:`COMMITTED`) and its table (the
+    two columns of :data:`TABLE`) as arguments: what ``benchmarks/escape_table.py`` flies other tables with."""
     k, beta, sigma, walk, confidence, wait, early = params
     direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed = memory
     lam, rate, p00, p01, p11, last, count = track_bearing(bearing, stamp, lam, rate, p00, p01, p11, last, count, sigma * sigma, walk, RATE_PRIOR)
@@ -117,10 +125,10 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
         if first == -math.inf:
             first = t
             if early == 0.0:
-                committed = COMMITTED[bearing_bin(wrap_angle(lam - psi_r))]
+                committed = committed_turns[bearing_bin(wrap_angle(lam - psi_r))]
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
-        direction, duration = table_turn(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate)
+        direction, duration = table_turn(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate, directions, durations)
         until = t + duration
         engaged = 1.0
     state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
