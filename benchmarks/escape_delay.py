@@ -2,11 +2,13 @@
 
     python benchmarks/escape_delay.py [--n 5000] [--seed 2] [--sensor ideal]
 
-Flies, on draws of the design spec ``fast-traffic-design-v1``, a FULL-INFORMATION user law that reads
-`escape`'s table (``losca.laws.escape.TABLE``) with the exact relative bearing and bearing rate a fixed
-delay after the switch-on, turns as the cell says and then holds the heading reached, for each delay of
-``DELAYS``; beside it the LOS-only `escape` as it is (``early`` = turn) and as it was in losca 0.2
-(``early`` = wait). Prints the comparison table (docs/laws.md, "escape").
+Flies, on draws of the design spec ``fast-traffic-design-v1``, a FULL-INFORMATION user law that flies
+`escape` with the exact geometry: a fixed delay after the switch-on it reads `escape`'s table
+(``losca.laws.escape.TABLE``) with the exact relative bearing and bearing rate, turns as the cell says
+and then flies `escape`'s biased tangent on the exact LOS angle, on the side the exact bearing drifts
+to; nothing is commanded before the decision. It flies each delay of ``DELAYS``, beside the LOS-only
+`escape` as it is (``early`` = turn) and with ``early`` = wait. Prints the comparison table
+(docs/laws.md, "escape").
 """
 
 from __future__ import annotations
@@ -18,10 +20,12 @@ from numba import njit
 
 from losca import Law, Param
 from losca.core.geometry import wrap_angle
+from losca.core.laws import paper_law
 from losca.evaluation.compare import compare_laws, compare_markdown
 from losca.evaluation.encounters import load_campaign_spec
 from losca.flight.laws import FULL_INFO, make_law, register_law
 from losca.flight.sensors import sensor_profile
+from losca.laws.escape import LAW as ESCAPE
 from losca.laws.escape import table_turn
 from losca.laws.turn import FULL_RATE
 
@@ -31,34 +35,33 @@ DELAYS = (0.0, 0.5, 1.0, 2.0)
 
 @njit(cache=True)
 def delayed_table(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obstacle_vy, active, params, memory):
-    """The table's turn for the exact geometry ``delay`` s after the switch-on, then the heading held."""
-    delay, k = params
-    first, direction, until, hold = memory
+    """The table's turn for the exact geometry ``delay`` s after the switch-on, then the biased tangent."""
+    delay, k, beta = params
+    first, direction, until = memory
     if active == 0.0:
         return 0.0, memory
     if first == -math.inf:
         first = t
+    vx, vy = obstacle_vx - v_r * math.cos(psi_r), obstacle_vy - v_r * math.sin(psi_r)
+    rate = (rel_x * vy - rel_y * vx) / (rel_x * rel_x + rel_y * rel_y)
+    lam = math.atan2(rel_y, rel_x)
     if math.isnan(direction):
         if t - first < delay:
-            return 0.0, (first, direction, until, hold)
-        vx, vy = obstacle_vx - v_r * math.cos(psi_r), obstacle_vy - v_r * math.sin(psi_r)
-        rate = (rel_x * vy - rel_y * vx) / (rel_x * rel_x + rel_y * rel_y)
-        direction, duration = table_turn(wrap_angle(math.atan2(rel_y, rel_x) - psi_r), rate)
+            return 0.0, (first, direction, until)
+        direction, duration = table_turn(wrap_angle(lam - psi_r), rate)
         until = t + duration
     if direction == 0.0:
-        return 0.0, (first, direction, until, hold)
+        return 0.0, (first, direction, until)
     if t < until:
-        return direction * FULL_RATE, (first, direction, until, math.nan)
-    if math.isnan(hold):
-        hold = psi_r
-    return k * wrap_angle(hold - psi_r), (first, direction, until, hold)
+        return direction * FULL_RATE, (first, direction, until)
+    side = 1.0 if rate >= 0.0 else -1.0
+    return paper_law(psi_r, lam, k, side) - k * side * beta, (first, direction, until)
 
 
 DELAYED_TABLE = Law(
-    "escape-table-delayed", delayed_table, FULL_INFO, "escape's table read with the exact geometry `delay` s after the switch-on",
-    params={"delay": Param(0.0, 0.0, 60.0, "s", "time from the switch-on to the decision"),
-            "k": Param(10.0, 1e-3, 1e3, "1/s", "gain that holds the heading reached")},
-    memory={"first": -math.inf, "direction": math.nan, "until": 0.0, "hold": math.nan},
+    "escape-table-delayed", delayed_table, FULL_INFO, "escape flown on the exact geometry, its table read `delay` s after the switch-on",
+    params={"delay": Param(0.0, 0.0, 60.0, "s", "time from the switch-on to the decision"), "k": ESCAPE.params["k"], "beta": ESCAPE.params["beta"]},
+    memory={"first": -math.inf, "direction": math.nan, "until": 0.0},
 )  # fmt: skip
 
 

@@ -187,13 +187,14 @@ def _fly_escape(bearing_of_t, seconds=20.0, dt=0.02, **params):
 
 @pytest.mark.parametrize(
     ("offset_deg", "rate", "turn", "duration"),
-    [(-15.0, 0.01, -1.0, 7.0), (15.0, -0.01, 1.0, 7.0), (45.0, 0.01, -1.0, 4.0), (45.0, 0.002, 1.0, 10.0), (-45.0, -0.01, 1.0, 4.0)],
+    [(-15.0, 0.01, -1.0, 2.0), (15.0, -0.01, 1.0, 2.0), (15.0, 0.002, 1.0, 4.0), (45.0, 0.01, -1.0, 2.0), (-100.0, 0.002, 1.0, 2.0)],
 )
 def test_escape_turns_as_its_table_says_then_flies_the_tangent(offset_deg, rate, turn, duration):
     """The table's cell from the relative bearing, mirrored by the drift's sign, and the drift rate (fast
-    above 0.006 rad/s): a bearing 15 deg right drifting left turns right for 7 s, its mirror image left;
-    45 deg left drifting on fast turns right for 4 s, drifting slowly left for 10 s (``early`` = wait:
-    nothing is commanded before the decision)."""
+    above 0.006 rad/s): a bearing 15 deg right drifting left fast turns right for 2 s, its mirror image
+    left; 15 deg left drifting on slowly turns left for 4 s; 45 deg left drifting on fast turns right
+    for 2 s; 100 deg right drifting slowly forward turns left for 2 s (``early`` = wait: nothing is
+    commanded before the decision)."""
     from losca.laws.escape import FULL_RATE
 
     run = _fly_escape(lambda t: math.radians(offset_deg) + rate * t, early="wait")
@@ -207,13 +208,13 @@ def test_escape_turns_as_its_table_says_then_flies_the_tangent(offset_deg, rate,
     assert after.size and np.all(np.abs(after) < 10.0)
 
 
-@pytest.mark.parametrize(("offset_deg", "rate"), [(75.0, 0.002), (75.0, -0.002), (-120.0, 0.003), (15.0, 0.002), (45.0, 0.01)])
+@pytest.mark.parametrize(("offset_deg", "rate"), [(75.0, 0.002), (75.0, -0.002), (-120.0, 0.003), (15.0, -0.002), (-15.0, 0.002), (45.0, 0.01)])
 def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_direction(offset_deg, rate):
     """``early`` = turn: 75 deg left, the table's slow cells turn right whichever way the bearing drifts,
     so the turn begins at the first bearing instead of at the decision and ends when it would have ended;
-    120 deg right, left. 15 deg left the two drift signs turn opposite ways: nothing before the decision,
-    the same run as ``early`` = wait. 45 deg left the slow cells turn left, and a fast drift then decides
-    a right turn: left from the first bearing, right from the decision."""
+    120 deg right, left; within 30 deg of the nose, toward the intruder's side. 45 deg left the slow cells
+    turn left, and a fast drift then decides a right turn: left from the first bearing, right from the
+    decision."""
     from losca.laws.escape import COMMITTED, FULL_RATE, bearing_bin
 
     def bearing(t):
@@ -221,7 +222,7 @@ def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_dir
 
     early, waiting = _fly_escape(bearing), _fly_escape(bearing, early="wait")
     committed = COMMITTED[bearing_bin(math.radians(offset_deg))]
-    assert committed == {75.0: -1.0, -120.0: 1.0, 15.0: 0.0, 45.0: 1.0}[offset_deg]
+    assert committed == {75.0: -1.0, -120.0: 1.0, 15.0: 1.0, -15.0: -1.0, 45.0: 1.0}[offset_deg]
     decided = waiting[np.abs(waiting[:, 1]) == FULL_RATE, 0][0]
     before = early[:, 0] < decided
     assert decided > 0.02
@@ -231,14 +232,17 @@ def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_dir
 
 @pytest.mark.slow
 def test_escape_table_is_what_the_design_specs_give():
-    """`benchmarks/escape_table.py` derives the table on the design specs; the law flies exactly that table."""
+    """`benchmarks/escape_table.py` derives the table on the design specs (from the hindsight bound's
+    choices, then with the law in the loop); the law flies exactly that table (about 20 min on 2 cores)."""
     import importlib.util
     from pathlib import Path
 
+    from losca.flight.laws import register_law
     from losca.laws.escape import TABLE
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "escape_table.py"
     spec = importlib.util.spec_from_file_location("escape_table", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.table(5000, 1) == [(float(d), float(t)) for d, t in TABLE]
+    register_law(module.ONE_TURN, replace=True)
+    assert module.in_loop_table(10000, 1, module.table(5000, 1)) == [(float(d), float(t)) for d, t in TABLE]

@@ -1,10 +1,11 @@
 """A full-rate turn chosen from a table of the bearing's geometry, then biased tangent flight on the side of the drift.
 
 The table (:data:`TABLE`) was derived on the design specs by ``benchmarks/escape_table.py``: for each
-cell of the relative bearing and of the bearing's drift rate, the turn that the hindsight bound
-(:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there. Where the table's
-slow-drift cells turn the same way whichever way the bearing drifts (:data:`COMMITTED`), the turn
-begins at the first bearing instead of waiting for the drift's sign. See docs/laws.md, "escape".
+cell of the relative bearing and of the bearing's drift rate, first the turn that the hindsight bound
+(:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there, then, with the law
+itself in the loop, the turn that left the fewest NMACs. Where the table's slow-drift cells turn the
+same way whichever way the bearing drifts (:data:`COMMITTED`), the turn begins at the first bearing
+instead of waiting for the drift's sign. See docs/laws.md, "escape".
 """
 
 import math
@@ -25,29 +26,29 @@ BINS = 12
 SPLIT = 0.006
 """Drift rate [rad/s] between the table's slow and fast cells."""
 TABLE = (
-    (+1.0, 4),  # relative bearing [-180, -150) deg, drift slow
-    (+1.0, 4),  # relative bearing [-180, -150) deg, drift fast
-    (+1.0, 7),  # relative bearing [-150, -120) deg, drift slow
-    (+1.0, 4),  # relative bearing [-150, -120) deg, drift fast
-    (+1.0, 7),  # relative bearing [-120, -90) deg, drift slow
+    (+1.0, 7),  # relative bearing [-180, -150) deg, drift slow
+    (+1.0, 2),  # relative bearing [-180, -150) deg, drift fast
+    (+1.0, 2),  # relative bearing [-150, -120) deg, drift slow
+    (+1.0, 2),  # relative bearing [-150, -120) deg, drift fast
+    (+1.0, 2),  # relative bearing [-120, -90) deg, drift slow
     (+1.0, 7),  # relative bearing [-120, -90) deg, drift fast
-    (+1.0, 10),  # relative bearing [-90, -60) deg, drift slow
+    (+1.0, 2),  # relative bearing [-90, -60) deg, drift slow
     (+1.0, 10),  # relative bearing [-90, -60) deg, drift fast
-    (-1.0, 7),  # relative bearing [-60, -30) deg, drift slow
-    (-1.0, 7),  # relative bearing [-60, -30) deg, drift fast
-    (-1.0, 7),  # relative bearing [-30, 0) deg, drift slow
-    (-1.0, 7),  # relative bearing [-30, 0) deg, drift fast
-    (-1.0, 7),  # relative bearing [0, 30) deg, drift slow
-    (-1.0, 7),  # relative bearing [0, 30) deg, drift fast
-    (+1.0, 10),  # relative bearing [30, 60) deg, drift slow
-    (-1.0, 4),  # relative bearing [30, 60) deg, drift fast
-    (-1.0, 14),  # relative bearing [60, 90) deg, drift slow
-    (-1.0, 2),  # relative bearing [60, 90) deg, drift fast
+    (-1.0, 2),  # relative bearing [-60, -30) deg, drift slow
+    (-1.0, 4),  # relative bearing [-60, -30) deg, drift fast
+    (-1.0, 2),  # relative bearing [-30, 0) deg, drift slow
+    (-1.0, 2),  # relative bearing [-30, 0) deg, drift fast
+    (+1.0, 4),  # relative bearing [0, 30) deg, drift slow
+    (-1.0, 2),  # relative bearing [0, 30) deg, drift fast
+    (+1.0, 2),  # relative bearing [30, 60) deg, drift slow
+    (-1.0, 2),  # relative bearing [30, 60) deg, drift fast
+    (-1.0, 7),  # relative bearing [60, 90) deg, drift slow
+    (-1.0, 7),  # relative bearing [60, 90) deg, drift fast
     (-1.0, 7),  # relative bearing [90, 120) deg, drift slow
-    (+0.0, 0),  # relative bearing [90, 120) deg, drift fast
-    (-1.0, 7),  # relative bearing [120, 150) deg, drift slow
-    (+1.0, 2),  # relative bearing [120, 150) deg, drift fast
-    (-1.0, 7),  # relative bearing [150, 180) deg, drift slow
+    (-1.0, 7),  # relative bearing [90, 120) deg, drift fast
+    (-1.0, 4),  # relative bearing [120, 150) deg, drift slow
+    (-1.0, 4),  # relative bearing [120, 150) deg, drift fast
+    (-1.0, 2),  # relative bearing [150, 180) deg, drift slow
     (+1.0, 2),  # relative bearing [150, 180) deg, drift fast
 )
 """Per cell (2 x relative-bearing bin + fast): the turn's direction relative to the drift (+1: the way the
@@ -148,7 +149,7 @@ LAW = Law(
         "sigma": SIDED.params["sigma"], "walk": SIDED.params["walk"], "confidence": SIDED.params["confidence"], "wait": SIDED.params["wait"],
         "early": Param("turn", choices=("turn", "wait"),
                        doc="turn: at the first bearing, begin the full-rate turn that the table's slow cells give for either drift, where they agree; "
-                           "wait: command nothing until the decision (the law of losca 0.2)"),
+                           "wait: command nothing until the decision"),
     },
     memory={"direction": 0.0, "until": 0.0, "engaged": 0.0, "first": -math.inf, "bearing": 0.0, "rate": 0.0,
             "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0, "committed": 0.0},
