@@ -111,7 +111,6 @@ def evaluate(chosen: list[tuple[float, float]], n: int, seed: int) -> dict[str, 
     return out
 
 
-
 # --- With the law in the loop -------------------------------------------------------------------------
 
 SENSORS = ("ideal", "camera-good")
