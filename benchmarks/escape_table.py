@@ -143,13 +143,13 @@ def decision_cell(record, steps, coast_time, committed, params, memory):
     decision (-1: none), and the largest difference between the replayed and the recorded command."""
     r = RECORD
     worst = 0.0
-    directions = np.zeros(2 * BINS)
+    table = np.zeros(2 * BINS)  # read only at the decision, where the replay stops
     for j in range(steps + 1):
         t, psi_r = record[j, r.t], record[j, r.psi_r]
         stamp = record[j, r.bearing_stamp]
         valid = 1.0 if t - stamp <= coast_time else 0.0
         active = record[j, r.switch]
-        omega, after = fly_table(committed, directions, directions, t, psi_r, record[j, r.v_r], record[j, r.bearing], stamp, valid, active, params, memory)
+        omega, after = fly_table(committed, table, table, t, psi_r, record[j, r.v_r], record[j, r.bearing], stamp, valid, active, params, memory)
         if active != 0.0:
             worst = max(worst, abs(omega - record[j, r.omega_ca]))
         if after[2] == 1.0 and memory[2] == 0.0:
