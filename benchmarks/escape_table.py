@@ -33,14 +33,13 @@ from numba import njit
 
 from losca import Law, Param
 from losca.core.engine import RECORD, STATE, SUMMARY
-from losca.core.geometry import wrap_angle
 from losca.core.switching import SWITCH
 from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
 from losca.evaluation.hindsight import DURATIONS, fly_family
 from losca.flight.engine import fly, run_batch
 from losca.flight.laws import make_law, register_law
 from losca.flight.sensors import sensor_profile
-from losca.laws.escape import BINS, fly_table, table_cell
+from losca.laws.escape import BINS, committed_turns, filtered_relative, fly_table, table_cell
 from losca.laws.escape import LAW as ESCAPE
 from losca.seeds import generator
 
@@ -154,7 +153,7 @@ def decision_cell(record, steps, coast_time, committed, params, memory):
             worst = max(worst, abs(omega - record[j, r.omega_ca]))
         if after[2] == 1.0 and memory[2] == 0.0:
             lam, rate, last = after[4], after[5], after[9]
-            return table_cell(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate), worst
+            return table_cell(filtered_relative(t, psi_r, lam, rate, last), rate), worst
         memory = after
     return -1, worst
 
@@ -192,8 +191,7 @@ def in_loop_outcomes(spec_id: str, sensor: str, n: int, seed: int, committed):
 
 def committed_of(chosen) -> np.ndarray:
     """The early turns (as :data:`losca.laws.escape.COMMITTED`) of a table."""
-    direction = np.array([d for d, _ in chosen])
-    return np.array([direction[2 * i] if direction[2 * i] == -direction[2 * (BINS - 1 - i)] else 0.0 for i in range(BINS)])
+    return committed_turns(np.array([d for d, _ in chosen]))
 
 
 def in_loop_table(n: int, seed: int, start, rounds: int = 3):

@@ -58,17 +58,20 @@ _DIRECTION = np.array([row[0] for row in TABLE])
 _DURATION = np.array([float(row[1]) for row in TABLE])
 
 
-def _committed() -> np.ndarray:
-    directions = np.zeros(BINS)
+def committed_turns(directions) -> np.ndarray:
+    """The early turns (as :data:`COMMITTED`) of a table given by its direction column (24 values, as
+    ``TABLE``'s first column): per relative-bearing cell, the slow cell's absolute direction where it
+    agrees with its mirror image's, else 0."""
+    out = np.zeros(BINS)
     for i in range(BINS):
-        drifting_counter_clockwise = _DIRECTION[2 * i]
-        drifting_clockwise = -_DIRECTION[2 * (BINS - 1 - i)]  # the mirror image of cell i is cell BINS - 1 - i
+        drifting_counter_clockwise = directions[2 * i]
+        drifting_clockwise = -directions[2 * (BINS - 1 - i)]  # the mirror image of cell i is cell BINS - 1 - i
         if drifting_counter_clockwise == drifting_clockwise:
-            directions[i] = drifting_counter_clockwise
-    return directions
+            out[i] = drifting_counter_clockwise
+    return out
 
 
-COMMITTED = _committed()
+COMMITTED = committed_turns(_DIRECTION)
 """Per relative-bearing cell (not mirrored: 12 cells of 30 deg over (-pi, pi]), the turn's absolute
 direction (+1: counter-clockwise, to the left) that the table's slow-drift cells give for a bearing
 drifting either way, 0 where they differ: the turn that ``early = "turn"`` begins at the first bearing,
@@ -85,6 +88,13 @@ def bearing_bin(relative):
 def table_cell(relative, rate):
     """The table's cell for a relative bearing [rad] (bearing less own heading) and a bearing rate [rad/s]."""
     return 2 * bearing_bin((1.0 if rate >= 0.0 else -1.0) * relative) + (1 if abs(rate) >= SPLIT else 0)
+
+
+@njit(cache=True)
+def filtered_relative(t, psi_r, lam, rate, last):
+    """The filter's bearing (``lam`` [rad] at ``last`` [s], drifting at ``rate`` [rad/s]) dead-reckoned to
+    ``t`` [s], less the heading ``psi_r`` [rad]: the relative bearing the table is read with."""
+    return wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r)
 
 
 @njit(cache=True)
@@ -129,7 +139,7 @@ def fly_table(committed_turns, directions, durations, t, psi_r, v_r, bearing, st
                 committed = committed_turns[bearing_bin(wrap_angle(lam - psi_r))]
         if not drift_decided(t, first, count, rate, p11, confidence, wait)[1]:
             return committed * FULL_RATE, (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
-        direction, duration = table_turn(wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r), rate, directions, durations)
+        direction, duration = table_turn(filtered_relative(t, psi_r, lam, rate, last), rate, directions, durations)
         until = t + duration
         engaged = 1.0
     state = (direction, until, engaged, first, lam, rate, p00, p01, p11, last, count, committed)
