@@ -20,7 +20,7 @@ from numba import njit
 
 from losca import Law, Param
 from losca.core.geometry import wrap_angle
-from losca.core.laws import paper_law
+from losca.core.laws import biased_tangent
 from losca.evaluation.compare import compare_laws, compare_markdown
 from losca.evaluation.encounters import load_campaign_spec
 from losca.flight.laws import FULL_INFO, make_law, register_law
@@ -55,7 +55,7 @@ def delayed_table(t, psi_r, v_r, turn_rate_max, rel_x, rel_y, obstacle_vx, obsta
     if t < until:
         return direction * FULL_RATE, (first, direction, until)
     side = 1.0 if rate >= 0.0 else -1.0
-    return paper_law(psi_r, lam, k, side) - k * side * beta, (first, direction, until)
+    return biased_tangent(psi_r, lam, k, side, beta), (first, direction, until)
 
 
 DELAYED_TABLE = Law(

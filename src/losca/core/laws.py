@@ -41,6 +41,19 @@ def paper_law(psi_r, lam, k, side):
     return -k * eta
 
 
+@njit(cache=True)
+def biased_tangent(psi_r, lam, k, side, beta):
+    """omega_ca = -k (eta_s + s beta): the paper law on side s (:func:`paper_law`) with eta_s driven to
+    -s beta [rad], so that the range opens (``sided``, ``escape``)."""
+    return paper_law(psi_r, lam, k, side) - k * side * beta
+
+
+@njit(cache=True)
+def predicted_bearing(t, lam, rate, last):
+    """A filtered bearing (``lam`` [rad] at ``last`` [s], drifting at ``rate`` [rad/s]) dead-reckoned to ``t`` [s]."""
+    return wrap_angle(lam + rate * (t - last))
+
+
 SIDE_FIXED = 0.0  # the law's configured side
 SIDE_SHORTEST = 1.0  # at activation, the side that needs the smaller turn
 SIDE_PASS_BEHIND = 2.0  # at activation, the side that passes behind the obstacle (sign of lambda_dot)

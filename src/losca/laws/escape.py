@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from ..core.geometry import wrap_angle
-from ..core.laws import drift_decided, paper_law, track_bearing
+from ..core.laws import biased_tangent, drift_decided, predicted_bearing, track_bearing
 from ..flight.laws import Law, Param
 from ._common import BETA, K
 from .sided import LAW as SIDED
@@ -94,7 +94,7 @@ def table_cell(relative, rate):
 def filtered_relative(t, psi_r, lam, rate, last):
     """The filter's bearing (``lam`` [rad] at ``last`` [s], drifting at ``rate`` [rad/s]) dead-reckoned to
     ``t`` [s], less the heading ``psi_r`` [rad]: the relative bearing the table is read with."""
-    return wrap_angle(wrap_angle(lam + rate * (t - last)) - psi_r)
+    return wrap_angle(predicted_bearing(t, lam, rate, last) - psi_r)
 
 
 @njit(cache=True)
@@ -148,7 +148,7 @@ def fly_table(committed_turns, directions, durations, t, psi_r, v_r, bearing, st
     if t < until:
         return direction * FULL_RATE, state
     side = 1.0 if rate >= 0.0 else -1.0
-    return paper_law(psi_r, wrap_angle(lam + rate * (t - last)), k, side) - k * side * beta, state
+    return biased_tangent(psi_r, predicted_bearing(t, lam, rate, last), k, side, beta), state
 
 
 LAW = Law(

@@ -5,7 +5,7 @@ import math
 from numba import njit
 
 from ..core.geometry import HALF_PI, wrap_angle
-from ..core.laws import drift_decided, paper_law, track_bearing
+from ..core.laws import biased_tangent, drift_decided, predicted_bearing, track_bearing
 from ..flight.laws import Law, Param
 from ._common import BETA, K
 
@@ -36,7 +36,7 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
         return 0.0, (side, engaged, first, lam, rate, p00, p01, p11, last, count)
     if first == -math.inf:
         first = t
-    predicted = wrap_angle(lam + rate * (t - last))
+    predicted = predicted_bearing(t, lam, rate, last)
     if engaged == 0.0:
         drifting, decided = drift_decided(t, first, count, rate, p11, confidence, wait)
         if not decided:
@@ -51,7 +51,7 @@ def command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
             right = abs(wrap_angle(psi_r - (predicted + HALF_PI)) - beta)
             side = 1.0 if left <= right else -1.0
         engaged = 1.0
-    omega = paper_law(psi_r, predicted, k, side) - k * side * beta
+    omega = biased_tangent(psi_r, predicted, k, side, beta)
     return omega, (side, engaged, first, lam, rate, p00, p01, p11, last, count)
 
 
