@@ -132,7 +132,6 @@ def _law_rule(key):
     return lambda key: rule
 
 
-
 def specialisation(dispatcher, key: str, *args):
     """The compiled entry point of ``dispatcher`` for the literal law key ``key``, for ``args``' types
     (the full argument list, ``key`` first), compiled (or loaded from the cache) if need be, without

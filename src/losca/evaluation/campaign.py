@@ -619,7 +619,6 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
     return CampaignResult(plan, out, summary, len(todo), reused, recomputed)
 
 
-
 def _fmt(value, digits: int = 4) -> str:
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "n/a"

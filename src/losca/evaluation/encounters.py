@@ -51,8 +51,6 @@ from .model_encounters import ModelEncounterSpec, draw_model_encounters, model_f
 __all__ = ["CampaignSpec", "EncounterDraws", "builtin_campaign_ids", "draw_encounters", "load_campaign_spec", "lower"]
 
 
-
-
 class IntruderCount(Spec):
     """How many intruders an encounter has, the obstacle included: uniform on the integers ``low`` to ``high``."""
 
