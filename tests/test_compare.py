@@ -126,6 +126,11 @@ def test_registry_and_parsing():
         parse_law("pn")
     with pytest.raises(ScenarioError, match="law parameter 'beta' is given twice"):
         parse_law("biased:beta=0.5:beta=0.6")
+    for typo, position in (("paper,,sided", 2), ("paper,sided,", 3), (",paper", 1)):
+        with pytest.raises(ScenarioError, match=rf"law {position} is empty"):
+            parse_laws(typo)
+    with pytest.raises(ScenarioError, match="must name at least one law"):
+        parse_laws(" ")
 
 
 def test_biased_law_beats_the_paper_risk_ratio_fourfold():

@@ -363,11 +363,12 @@ def parse_laws(text: str) -> list[LawChoice]:
     """
     if text.strip() == "all":
         return [make_law(name) for name in law_names()]
-    laws: dict[str, LawChoice] = {}
-    for part in text.split(","):
-        if part.strip():
-            choice = parse_law(part)
-            laws.setdefault(choice.label, choice)
-    if not laws:
+    if not text.strip():
         raise ScenarioError("--laws must name at least one law (see `losca laws`)")
+    laws: dict[str, LawChoice] = {}
+    for position, part in enumerate(text.split(","), 1):
+        if not part.strip():
+            raise ScenarioError(f"--laws {text!r}: law {position} is empty; separate law names by single commas (see `losca laws`)")
+        choice = parse_law(part)
+        laws.setdefault(choice.label, choice)
     return list(laws.values())
