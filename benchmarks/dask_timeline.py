@@ -1,15 +1,16 @@
 """Where a Dask campaign's time goes: each shard's start and end on each worker, and the fixed costs
 around them (a benchmark for the Dask goal in README.md, never a test).
 
-    python benchmarks/dask_timeline.py [--workers 2] [--n 100000] [--seed 1]
+    python benchmarks/dask_timeline.py [--workers 2] [--n 100000] [--seed 1] [--in-process]
 
 Starts a :class:`distributed.LocalCluster` as ``losca campaign --dask local`` does (single-threaded
-worker processes), records its task stream while :func:`losca.evaluation.campaign.run_campaign` flies
-``straight-line-v1`` on it, then writes the report; as in ``losca campaign``, the cluster is closed
-before the report is written. Prints JSON: the seconds from the start to the cluster being up, to the
-first shard's start, to the last shard's end, to the campaign's return, to the cluster being closed and
-to the report; each shard's worker, start and duration; the CPU seconds of this process and of the
-workers' processes.
+worker processes; with ``--in-process``, workers in this process, as threads), records its task stream
+while :func:`losca.evaluation.campaign.run_campaign` flies ``straight-line-v1`` on it, then writes the
+report; as in ``losca campaign``, the cluster is closed before the report is written. Prints JSON: the
+seconds from the start to the cluster being up, to the first shard's start, to the last shard's end, to
+the campaign's return, to the cluster being closed and to the report; each shard's worker, start and
+duration; the CPU seconds of this process and of the workers' processes (with ``--in-process``, this
+process's twice).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--n", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--in-process", action="store_true", help="workers in this process, as threads (worker_class=Worker)")
     args = parser.parse_args()
     began, epoch = time.perf_counter(), time.time()
 
@@ -38,8 +40,11 @@ def main() -> int:
 
     plan = plan_campaign(load_campaign_spec("straight-line-v1"), args.n, args.seed)
     marks = {}
+    workers = {"worker_class": distributed.Worker} if args.in_process else {}
     with tempfile.TemporaryDirectory() as folder:
-        with distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.LocalCluster(
+            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None, **workers
+        ) as cluster:
             with distributed.Client(cluster) as client:
                 marks["cluster_up_s"] = time.perf_counter() - began
                 with distributed.get_task_stream(client) as stream:

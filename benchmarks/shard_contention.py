@@ -7,8 +7,8 @@ Each mode flies the same ``straight-line-v1`` shards (10^4 paired encounters eac
 :func:`losca.evaluation.campaign.compute_shard` on one thread, after a warm-up shard that loads the
 kernel, and prints every shard's wall time. The modes alternate within a round: ``alone`` (one
 process), ``plain`` (two plain processes side by side), ``dask`` (two Dask workers), and three Dask
-variants: ``dask-no-profiler``, ``dask-no-nanny`` (workers without a nanny process) and ``dask-quiet``
-(:data:`QUIET`). A Dask campaign on W workers cannot beat W times one worker by more than the ratio of
+variants: ``dask-no-profiler``, ``dask-in-process`` (``worker_class=Worker``: with no nanny to start
+them, the two workers run in this process, as threads) and ``dask-quiet`` (:data:`QUIET`). A Dask campaign on W workers cannot beat W times one worker by more than the ratio of
 the ``alone`` time to the time a shard takes beside another.
 """
 
@@ -54,13 +54,13 @@ QUIET = {
 default), the event loop's tick, the system and memory monitors."""
 
 
-def _dask(jobs, warm, config=None, nanny=True):
+def _dask(jobs, warm, config=None, in_process=False):
     import dask
     import distributed
 
-    without_nanny = {} if nanny else {"worker_class": distributed.Worker}
+    workers = {"worker_class": distributed.Worker} if in_process else {}
     with dask.config.set(config or {}), distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, **without_nanny
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, **workers
     ) as cluster:
         with distributed.Client(cluster) as client:
             client.gather([client.submit(timed_shard, *warm, pure=False, workers=[w]) for w in client.scheduler_info()["workers"]])
@@ -72,7 +72,7 @@ MODES = {
     "plain": _plain,
     "dask": _dask,
     "dask-no-profiler": lambda jobs, warm: _dask(jobs, warm, {"distributed.worker.profile.enabled": False}),
-    "dask-no-nanny": lambda jobs, warm: _dask(jobs, warm, nanny=False),
+    "dask-in-process": lambda jobs, warm: _dask(jobs, warm, in_process=True),
     "dask-quiet": lambda jobs, warm: _dask(jobs, warm, QUIET),
 }
 
