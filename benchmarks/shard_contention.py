@@ -8,8 +8,9 @@ Each mode flies the same ``straight-line-v1`` shards (10^4 paired encounters eac
 kernel, and prints every shard's wall time. The modes alternate within a round: ``alone`` (one
 process), ``plain`` (two plain processes side by side), ``dask`` (two Dask workers), and three Dask
 variants: ``dask-no-profiler``, ``dask-in-process`` (``worker_class=Worker``: with no nanny to start
-them, the two workers run in this process, as threads) and ``dask-quiet`` (:data:`QUIET`). A Dask campaign on W workers cannot beat W times one worker by more than the ratio of
-the ``alone`` time to the time a shard takes beside another.
+them, the two workers run in this process, as threads) and ``dask-quiet`` (:data:`QUIET`). A Dask
+campaign on W workers cannot beat W times one worker by more than the ratio of the ``alone`` time to
+the time a shard takes beside another.
 """
 
 from __future__ import annotations
