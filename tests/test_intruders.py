@@ -216,10 +216,10 @@ def test_summary_first_nmac_intruder_is_minus_one_where_not_evaluated():
 
 
 def test_every_law_declares_a_known_intruders_rule():
-    """LOS-only laws select the first-engaged instance, the velocity obstacle ranks, MVP sums (as documented
-    in docs/laws.md); an unknown rule is refused at registration, naming the rules."""
+    """LOS-only laws select the first-engaged instance but escape, which sums as MVP does; the velocity
+    obstacle ranks (as documented in docs/laws.md); an unknown rule is refused at registration, naming the rules."""
     rules = {name: get_law(name).intruders for name in law_names()}
     assert {rules[n] for n in ("paper", "mirrored", "biased", "adaptive", "sided", "none")} == {"first-engaged"}
-    assert rules["velocity-obstacle"] == "most-threatening" and rules["mvp"] == "sum"
+    assert rules["velocity-obstacle"] == "most-threatening" and rules["mvp"] == "sum" and rules["escape"] == "sum"
     with pytest.raises(ScenarioError, match="intruders must be one of first-engaged, most-threatening, sum"):
         register_law(dataclasses.replace(get_law("paper"), name="paper-nearest", intruders="nearest"))

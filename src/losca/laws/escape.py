@@ -5,7 +5,8 @@ cell of the relative bearing and of the bearing's drift rate, first the turn tha
 (:mod:`losca.evaluation.hindsight`) found to clear the most unavoided NMACs there, then, with the law
 itself in the loop, the turn that left the fewest NMACs. Where the table's slow-drift cells turn the
 same way whichever way the bearing drifts (:data:`COMMITTED`), the turn begins at the first bearing
-instead of waiting for the drift's sign. See docs/laws.md, "escape".
+instead of waiting for the drift's sign. Against several intruders its instances' commands are summed
+(``intruders="sum"``, chosen on ``multi-intruder-design-v1``). See docs/laws.md, "escape".
 """
 
 import math
@@ -163,4 +164,5 @@ LAW = Law(
     },
     memory={"direction": 0.0, "until": 0.0, "engaged": 0.0, "first": -math.inf, "bearing": 0.0, "rate": 0.0,
             "p00": 0.0, "p01": 0.0, "p11": 0.0, "stamp": -math.inf, "count": 0.0, "committed": 0.0},
+    intruders="sum",
 )  # fmt: skip
