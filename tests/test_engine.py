@@ -2,6 +2,7 @@
 
 import math
 import time
+import types
 
 import numpy as np
 import pytest
@@ -144,6 +145,65 @@ def test_an_error_in_one_slice_stops_the_other_threads():
     with pytest.raises(FloatingPointError, match="slice 3"):
         _fly_slices(entry, (np.zeros(1000),), 1000, 2)  # 16 slices of 63 rows or fewer
     assert 3 <= len(flown) <= 4 and sum(flown) < 1000
+
+
+class _Dispatcher:
+    """A stand-in for a numba dispatcher whose ``compile`` adds an overload under ``answer(signature)``."""
+
+    def __init__(self, answer):
+        self.overloads, self.answer = {}, answer
+
+    def compile(self, signature):
+        self.overloads[self.answer(signature)] = types.SimpleNamespace(entry_point=("entry", signature))
+
+
+def _lock_is_free() -> bool:
+    import fcntl
+
+    from losca.core import lock_path
+
+    with open(lock_path(), "a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        fcntl.flock(handle, fcntl.LOCK_UN)
+        return True
+
+
+def test_numba_saves_into_its_cache_holding_the_lock(tmp_path, monkeypatch):
+    """numba saves cache entries unlocked; two processes saving two laws' kernels at once can damage an index."""
+    import importlib
+
+    from numba.core import caching
+
+    import losca.core
+
+    assert losca.core.lock_path().endswith("losca-cache.lock")
+    held = []
+    save = caching.IndexDataCacheFile.save
+
+    def save_and_look(self, key, data):
+        held.append(not _lock_is_free())
+        save(self, key, data)
+
+    monkeypatch.setattr(caching.IndexDataCacheFile, "save", save_and_look)
+    (tmp_path / "cache_probe.py").write_text("from numba import njit\n\n\n@njit(cache=True)\ndef probe(x):\n    return x + 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert importlib.import_module("cache_probe").probe(1) == 2
+    assert held == [True] and _lock_is_free()
+
+
+def test_a_cache_that_answers_with_another_kernel_says_the_fix(tmp_path, monkeypatch):
+    from numba.core import config
+
+    from losca.errors import LoscaError
+    from losca.flight.engine import entry_point
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    dispatcher = _Dispatcher(lambda signature: ("another law's kernel",))
+    with pytest.raises(LoscaError, match=rf"numba cache {tmp_path} gives another kernel for law 'sided' .*delete that folder"):
+        entry_point(dispatcher, "sided@0123", "sided@0123", 1.0)
 
 
 def test_the_entry_point_is_compiled_without_flying(scenario1):

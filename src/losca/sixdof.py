@@ -25,7 +25,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import defaults as D
-from .core.dispatch import specialisation
 from .core.engine import (
     OBSTACLE,
     OBSTACLE_TURN_SCHEDULE,
@@ -45,7 +44,7 @@ from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError
-from .flight.engine import Batch
+from .flight.engine import Batch, entry_point
 from .flight.sim import avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
@@ -400,7 +399,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
         arguments = (row.law.key, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
-        step = step or specialisation(guidance, row.law.key, *arguments)
+        step = step or entry_point(guidance, row.law.key, *arguments)
         on, memory, threat, omega_ca = step(*arguments)
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
         rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))

@@ -8,11 +8,16 @@ another file would survive an edit of that file. Unless ``NUMBA_CACHE_DIR`` is s
 lives in a folder named after a digest of every kernel source (``core/`` and ``laws/``): an edit anywhere
 in them starts a fresh cache. A fresh cache starts as a copy of the kernels compiled while the wheel
 was built (``_kernels/<digest>`` in the package, written by :mod:`losca.precompile`), where there are any.
+Every save into numba's cache in a process that imports this package holds a file lock
+(:func:`cache_lock`): numba's own saves race between processes.
 """
 
+import functools
 import hashlib
 import os
 import shutil
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -75,4 +80,65 @@ def _use_versioned_cache() -> None:
     config.CACHE_DIR = str(folder)
 
 
+LOCK_NAME = "losca-cache.lock"
+
+
+def lock_path() -> str:
+    """The lock file of the numba cache in use: in its folder (in the temporary folder where numba caches
+    next to the sources)."""
+    from numba.core import config
+
+    return os.path.join(config.CACHE_DIR or tempfile.gettempdir(), LOCK_NAME)
+
+
+@contextmanager
+def cache_lock():
+    """Hold the numba cache's lock (``fcntl.flock`` on :func:`lock_path`), which every save into it takes.
+
+    numba saves a compiled function by reading the function's cache index, adding the new signature under
+    the first free data-file name and writing the index and the data back, with no lock. Two processes
+    saving two signatures of one function at once (two laws' kernels: pytest-xdist's workers, two
+    commands started together on a cold cache) can take the same name: one entry is lost, or one points
+    at the other signature's code, and every later run of that law then fails on it
+    (:class:`~losca.core.dispatch.KernelCacheError`) until the folder is deleted. numba's issue #10128
+    reports a race of the same kind for gufuncs. Where ``fcntl`` is missing (Windows) or the lock file
+    cannot be opened, nothing is locked.
+    """
+    try:
+        import fcntl
+
+        os.makedirs(os.path.dirname(lock_path()), exist_ok=True)
+        handle = open(lock_path(), "a")
+    except (ImportError, OSError):
+        handle = None
+    if handle is None:
+        yield
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _lock_cache_saves() -> None:
+    """Make every save of numba's cache in this process hold :func:`cache_lock` (a save takes milliseconds;
+    the compilation before it runs unlocked)."""
+    from numba.core.caching import Cache
+
+    save = Cache.save_overload
+    if getattr(save, "locked_by_losca", False):
+        return
+
+    @functools.wraps(save)
+    def save_overload(self, sig, data):
+        with cache_lock():
+            return save(self, sig, data)
+
+    save_overload.locked_by_losca = True
+    Cache.save_overload = save_overload
+
+
 _use_versioned_cache()
+_lock_cache_saves()

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from numba import typeof, types
+from numba.core import config
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
@@ -146,4 +147,14 @@ def specialisation(dispatcher, key: str, *args):
         if tuple(signature) == wanted:
             return compiled.entry_point
     dispatcher.compile(wanted)
-    return dispatcher.overloads[wanted].entry_point
+    compiled = dispatcher.overloads.get(wanted)
+    if compiled is None:
+        raise KernelCacheError(
+            f"the numba cache {config.CACHE_DIR or '(next to the sources)'} gives another kernel for law {key.split('@')[0]!r} "
+            "(saved there by two processes at once); delete that folder: it is rebuilt at the next run"
+        )
+    return compiled.entry_point
+
+
+class KernelCacheError(RuntimeError):
+    """numba's cache answered a law's kernel with another function's code (see :func:`losca.core.cache_lock`)."""

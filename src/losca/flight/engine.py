@@ -14,9 +14,9 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from ..core.dispatch import specialisation
+from ..core.dispatch import KernelCacheError, specialisation
 from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
-from ..errors import ParameterError
+from ..errors import LoscaError, ParameterError
 from .laws import LawChoice
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
@@ -158,10 +158,18 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     arguments = _kernel_arguments(batch, record)
     kernel = (batch.law.key, batch.intruders is None)
     if kernel not in _ENTRY_POINTS:
-        _ENTRY_POINTS[kernel] = specialisation(simulate_batch, batch.law.key, *arguments)
+        _ENTRY_POINTS[kernel] = entry_point(simulate_batch, batch.law.key, *arguments)
     _fly_slices(_ENTRY_POINTS[kernel], arguments, n, threads)
     *_, records, summaries, finals, distances = arguments
     return Flown(summaries, finals, records if record else None, distances)
+
+
+def entry_point(dispatcher, key: str, *arguments):
+    """:func:`~losca.core.dispatch.specialisation`, a damaged numba cache reported as a :class:`~losca.errors.LoscaError`."""
+    try:
+        return specialisation(dispatcher, key, *arguments)
+    except KernelCacheError as exc:
+        raise LoscaError(str(exc)) from None
 
 
 def _kernel_arguments(batch: Batch, record: bool) -> tuple:
