@@ -233,6 +233,25 @@ def test_min_distance_is_not_above_the_samples(scenario1):
     assert result.min_distance > result.data["d"].min() - 0.3
 
 
+def test_bench_says_which_speed_goals_its_figures_meet():
+    from losca.bench import goals
+
+    figures = {
+        "threads": 2, "batch_to_floor_ratio": 0.5, "parallel_efficiency": 0.85, "campaign_projected_s_for_1e6_pairs": 320.0,
+        "time_exponent": {"encounters": 0.99, "horizon": 0.94},
+    }  # fmt: skip
+    checked = goals(figures)
+    assert [(g["figure"], g["measured"], g["met"]) for g in checked] == [
+        ("batch_to_floor_ratio", 0.5, True),
+        ("parallel_efficiency", 0.85, False),
+        ("campaign_projected_s_for_1e6_pairs", 320.0, False),
+        ("time_exponent.encounters", 0.99, True),
+        ("time_exponent.horizon", 0.94, False),
+    ]
+    assert [(g["low"], g["high"]) for g in checked] == [(0.5, None), (0.9, None), (None, 60.0), (0.95, 1.05), (0.95, 1.05)]
+    assert goals({**figures, "threads": 1})[1]["met"] is None  # no speedup to measure on one core
+
+
 def test_the_bench_floor_flies_the_same_encounters_as_the_engine():
     """The floor is a yardstick only if it flies what the engine flies: paper law, ideal bearing."""
     from dataclasses import replace

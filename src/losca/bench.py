@@ -14,7 +14,7 @@ import math
 import resource
 import tempfile
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -157,6 +157,52 @@ def intruder_scaling(n: int = 200, seed: int = 0) -> dict:
     }
 
 
+@dataclass(frozen=True)
+class Goal:
+    """A speed goal that ``losca bench`` checks: ``figure`` (a key of its figures, ``a.b`` for a nested
+    one) against ``low`` and ``high`` (None: unbounded)."""
+
+    name: str
+    figure: str
+    low: float | None = None
+    high: float | None = None
+
+    def measured(self, figures: dict) -> float:
+        value = figures
+        for part in self.figure.split("."):
+            value = value[part]
+        return float(value)
+
+    def met(self, figures: dict) -> bool:
+        value = self.measured(figures)
+        return (self.low is None or value >= self.low) and (self.high is None or value <= self.high)
+
+
+GOALS = (
+    Goal("batch engine per core, against the floor", "batch_to_floor_ratio", low=0.5),
+    Goal("speedup from every core, per core (1.8x from 2)", "parallel_efficiency", low=0.9),
+    Goal("10^6 paired encounters of straight-line-v1 [s], projected", "campaign_projected_s_for_1e6_pairs", high=60.0),
+    Goal("time against the number of encounters, exponent", "time_exponent.encounters", low=0.95, high=1.05),
+    Goal("time against the horizon, exponent", "time_exponent.horizon", low=0.95, high=1.05),
+)
+"""The speed goals of the engine on the machine it runs on (those a bench can measure; a whole 10^6 campaign's
+wall time and memory, the Dask path and the cold start are measured by ``benchmarks/``)."""
+
+
+def goals(figures: dict) -> list[dict]:
+    """Each of :data:`GOALS` with its measured value and whether ``figures`` meet it (None: cannot be
+    measured here, e.g. a speedup on one core)."""
+    out = []
+    for goal in GOALS:
+        value = goal.measured(figures)
+        unmeasurable = goal.figure == "parallel_efficiency" and figures["threads"] < 2
+        out.append({
+            "goal": goal.name, "figure": goal.figure, "measured": value, "low": goal.low, "high": goal.high,
+            "met": None if unmeasurable else goal.met(figures),
+        })  # fmt: skip
+    return out
+
+
 def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
     on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
@@ -228,12 +274,13 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     user_rate = float(user_one.steps.sum() / t_user)
     floor_rate = float(floor_steps / t_floor)
     featured_rate = float(featured_one.steps.sum() / t_featured)
-    return {
+    figures = {
         "spec": SPEC,
         "threads": available_threads(),
         "batch_steps_per_s_1core": builtin_rate,
         "batch_steps_per_s_all": float(every.steps.sum() / t_all),
         "parallel_speedup": float((every.steps.sum() / t_all) / builtin_rate),
+        "parallel_efficiency": float((every.steps.sum() / t_all) / builtin_rate / available_threads()),
         "floor_steps_per_s": floor_rate,
         "batch_to_floor_ratio": builtin_rate / floor_rate,
         "full_featured_steps_per_s_1core": featured_rate,
@@ -250,3 +297,4 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         "time_exponent": scaling_exponents(),
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
+    return {**figures, "goals": goals(figures)}

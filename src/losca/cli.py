@@ -461,7 +461,7 @@ def wellclear(
 
 @app.command()
 def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON object.")) -> None:
-    """Engine throughput on straight-line-v1: batch (1 core, all cores), a user law, single run, solve_ivp, a campaign."""
+    """Engine throughput on straight-line-v1: batch (1 core, all cores), a user law, single run, solve_ivp, a campaign; then the speed goals, met or not."""
     from .bench import run_bench
 
     with _progress("bench", 1, as_json) as advance:
@@ -470,7 +470,12 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
     if as_json:
         _print_json(figures)
         return
-    _print_mapping(f"losca bench ({figures['spec']}, {figures['threads']} threads)", figures, ("spec", "threads"))
+    _print_mapping(f"losca bench ({figures['spec']}, {figures['threads']} threads)", figures, ("spec", "threads", "goals"))
+    table = Table("goal", "measured", "wanted", "met", title="Speed goals on this machine")
+    for goal in figures["goals"]:
+        wanted = " and ".join(f"{sign} {bound:g}" for sign, bound in ((">=", goal["low"]), ("<=", goal["high"])) if bound is not None)
+        table.add_row(goal["goal"], f"{goal['measured']:.4g}", wanted, {True: "yes", False: "no", None: "n/a"}[goal["met"]])
+    console.print(table)
 
 
 @app.command()
