@@ -237,7 +237,7 @@ def test_bench_says_which_speed_goals_its_figures_meet():
     from losca.bench import goals
 
     figures = {
-        "threads": 2, "batch_to_floor_ratio": 0.5, "parallel_efficiency": 0.85, "campaign_projected_s_for_1e6_pairs": 320.0,
+        "batch_to_floor_ratio": 0.5, "parallel_efficiency": 0.85, "campaign_projected_s_for_1e6_pairs": 320.0,
         "time_exponent": {"encounters": 0.99, "horizon": 0.94},
     }  # fmt: skip
     checked = goals(figures)
@@ -249,7 +249,7 @@ def test_bench_says_which_speed_goals_its_figures_meet():
         ("time_exponent.horizon", 0.94, False),
     ]
     assert [(g["low"], g["high"]) for g in checked] == [(0.5, None), (0.9, None), (None, 60.0), (0.95, 1.05), (0.95, 1.05)]
-    assert goals({**figures, "threads": 1})[1]["met"] is None  # no speedup to measure on one core
+    assert goals({**figures, "parallel_efficiency": math.nan})[1]["met"] is None  # one core: no speedup to measure
 
 
 def test_the_bench_floor_flies_the_same_encounters_as_the_engine():

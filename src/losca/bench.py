@@ -173,8 +173,7 @@ class Goal:
             value = value[part]
         return float(value)
 
-    def met(self, figures: dict) -> bool:
-        value = self.measured(figures)
+    def met(self, value: float) -> bool:
         return (self.low is None or value >= self.low) and (self.high is None or value <= self.high)
 
 
@@ -190,15 +189,14 @@ wall time and memory, the Dask path and the cold start are measured by ``benchma
 
 
 def goals(figures: dict) -> list[dict]:
-    """Each of :data:`GOALS` with its measured value and whether ``figures`` meet it (None: cannot be
-    measured here, e.g. a speedup on one core)."""
+    """Each of :data:`GOALS` with its measured value and whether ``figures`` meet it (None where the figure
+    is NaN: not measurable here, as a speedup on one core)."""
     out = []
     for goal in GOALS:
         value = goal.measured(figures)
-        unmeasurable = goal.figure == "parallel_efficiency" and figures["threads"] < 2
         out.append({
             "goal": goal.name, "figure": goal.figure, "measured": value, "low": goal.low, "high": goal.high,
-            "met": None if unmeasurable else goal.met(figures),
+            "met": None if math.isnan(value) else goal.met(value),
         })  # fmt: skip
     return out
 
@@ -280,7 +278,9 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         "batch_steps_per_s_1core": builtin_rate,
         "batch_steps_per_s_all": float(every.steps.sum() / t_all),
         "parallel_speedup": float((every.steps.sum() / t_all) / builtin_rate),
-        "parallel_efficiency": float((every.steps.sum() / t_all) / builtin_rate / available_threads()),
+        "parallel_efficiency": (
+            float((every.steps.sum() / t_all) / builtin_rate / available_threads()) if available_threads() > 1 else math.nan
+        ),
         "floor_steps_per_s": floor_rate,
         "batch_to_floor_ratio": builtin_rate / floor_rate,
         "full_featured_steps_per_s_1core": featured_rate,
