@@ -151,7 +151,7 @@ def specialisation(dispatcher, key: str, *args):
     if compiled is None:
         raise KernelCacheError(
             f"the numba cache {config.CACHE_DIR or '(next to the sources)'} gives another kernel for law {key.split('@')[0]!r} "
-            "(saved there by two processes at once); delete that folder: it is rebuilt at the next run"
+            "(most likely saved there by two processes at once); delete that folder: it is rebuilt at the next run"
         )
     return compiled.entry_point
 
