@@ -175,11 +175,12 @@ def test_numba_saves_into_its_cache_holding_the_lock(tmp_path, monkeypatch):
     """numba saves cache entries unlocked; two processes saving two laws' kernels at once can damage an index."""
     import importlib
 
-    from numba.core import caching
+    from numba.core import caching, config
 
     import losca.core
 
-    assert losca.core.lock_path().endswith("losca-cache.lock")
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "cache"))  # the probe's cache and the lock, both here
+    assert losca.core.lock_path() == str(tmp_path / "cache" / "losca-cache.lock")
     held = []
     save = caching.IndexDataCacheFile.save
 
