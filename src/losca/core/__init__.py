@@ -104,22 +104,20 @@ def cache_lock():
     reports a race of the same kind for gufuncs. Where ``fcntl`` is missing (Windows) or the lock file
     cannot be opened, nothing is locked.
     """
+    path = lock_path()
     try:
         import fcntl
 
-        os.makedirs(os.path.dirname(lock_path()), exist_ok=True)
-        handle = open(lock_path(), "a")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        handle = open(path, "a")
     except (ImportError, OSError):
         handle = None
     if handle is None:
         yield
         return
-    with handle:
+    with handle:  # closing the file releases the lock
         fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+        yield
 
 
 def _lock_cache_saves() -> None:
