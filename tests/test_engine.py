@@ -302,3 +302,46 @@ def test_turn_schedules_switch_at_their_exact_instants():
         x, y, psi = propagate_arc(x, y, psi, batch.obstacle[j, 1], rate, end - now)
         series = flown.series(j)
         assert abs(series["x_o"][i] - x) < 1e-6 and abs(series["y_o"][i] - y) < 1e-6
+
+
+def test_a_recorded_run_is_nan_after_its_early_stop():
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+
+    spec = load_campaign_spec("straight-line-v1")
+    batch = lower(spec, draw_encounters(spec, np.random.default_rng(1), 0, 2), avoidance=True)
+    flown = fly(batch, threads=1, record=True)
+    for j in range(2):
+        steps = int(flown.summaries[j, SUMMARY.steps])
+        assert steps < batch.n_steps  # the early stop came first
+        flown_rows = flown.records[j, : steps + 1, : RECORD_COLUMNS.index("psi_vt") + 1]  # time and states
+        assert np.isfinite(flown_rows).all()
+        assert np.isnan(flown.records[j, steps + 1 :]).all()
+
+
+def test_a_borrowed_view_shares_the_data_and_has_no_meminfo():
+    from numba import njit, types
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array
+
+    from losca.core.views import borrowed
+
+    @intrinsic
+    def has_meminfo(typingctx, array):
+        def codegen(context, builder, signature, args):
+            meminfo = make_array(array)(context, builder, value=args[0]).meminfo
+            return builder.icmp_unsigned("!=", meminfo, meminfo.type(None))
+
+        return types.boolean(array), codegen
+
+    @njit
+    def probe(owner):
+        view = borrowed(owner)
+        view[1:, 0] = -1.0  # read back through the owner below, in this function
+        return has_meminfo(owner), has_meminfo(view), has_meminfo(view[1:]), view.shape, view.strides, owner[2, 0], view[0, 1]
+
+    owner = np.arange(12.0).reshape(4, 3)
+    owned, viewed, sliced, shape, strides, written, read = probe(owner)
+    assert owned and not viewed and not sliced
+    assert shape == owner.shape and strides == owner.strides
+    assert written == -1.0 and read == 1.0
+    assert owner[:, 0].tolist() == [0.0, -1.0, -1.0, -1.0]

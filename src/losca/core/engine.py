@@ -4,9 +4,11 @@ One physics: every run is a row of :func:`simulate_batch` (a single run is a one
 continuous reference (``losca.flight.reference``) evaluates the same :func:`commands`, and the 6-DOF
 loop the same :func:`guidance_step` and :func:`~losca.core.sensors.sense`.
 
-The hot functions take and return scalars and tuples only: numba reference-counts every array
-argument on every call (about 14 ns each), which would dominate a step. Every row group is a tuple
-whose layout is declared once below (or in the module that owns it) and indexed by name.
+The hot functions take and return scalars and tuples; the few arrays the step loop touches (the
+sensor's latency queue, a turn schedule, a track, the further intruders' state) are views without a
+reference count (:func:`~losca.core.views.borrowed`): numba counts references to every array a function
+receives or slices, an atomic operation each time, which took 40 % of a step. Every row group is a
+tuple whose layout is declared once below (or in the module that owns it) and indexed by name.
 """
 
 import math
@@ -25,6 +27,7 @@ from .random import jumped
 from .sensors import SENSOR, SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .separation import chord_inside, chord_minimum, wcv_horizontal, wcv_vertical
 from .switching import DETECTION, NEVER, SWITCH, THREAT_MEMORY, TIME, threat_test, update_switch
+from .views import borrowed
 
 STATE = layout("State", "x_r y_r psi_r x_o y_o psi_o x_vt y_vt psi_vt")
 """UAV, obstacle and virtual-target positions [m] and headings [rad]."""
@@ -564,8 +567,8 @@ def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
 
 @njit(cache=True)
 def simulate_kernel(
-    law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, intruders, n_steps, switch0, seed, record, summary, final,
-    distances,
+    law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, further_state, queue, n_steps, switch0, seed, record,
+    summary, final, distances,
 ):
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
 
@@ -589,7 +592,7 @@ def simulate_kernel(
     for the cylinders; the TTHR/TCOA parts of well clear at the samples) and the sensor's vertical
     field of view. The avoidance law sees the horizontal bearing only.
 
-    Further intruders (``intruders``, straight flight at constant speed, level) each have their own bearing
+    Further intruders (``further_state``, straight flight at constant speed, level) each have their own bearing
     stream in the sensor (detection, field of view, noise, dropouts, latency; the noise stream of intruder
     j is the encounter's jumped j x 2^32 draws ahead), their own switch and their own instance of the law
     (memory included). The law's :attr:`~losca.flight.laws.Law.intruders` rule combines the instances'
@@ -613,9 +616,11 @@ def simulate_kernel(
         A turn schedule's times [s] and rates [rad/s] (NaN padded).
     track : ndarray (K, 3)
         A tracked obstacle's x, y, h [m] every OBSTACLE.track_dt from t = 0 (K >= 2; empty otherwise).
-    intruders : ndarray (J, len(INTRUDER)) or None
-        Further intruders; None compiles a kernel without their code (every single-intruder batch: the
-        smaller compilation).
+    further_state : tuple or None
+        The further intruders' state at t = 0, as :func:`further_start` returns it (updated in place);
+        None compiles a kernel without their code (every single-intruder batch: the smaller compilation).
+    queue : ndarray (3, :func:`~losca.core.sensors.queue_depth`)
+        Scratch for the obstacle's latency queue.
     seed : uint64
         Seed of the encounter's sensor noise and dropout stream (:mod:`losca.core.random`).
     record : ndarray (n_steps + 1, len(RECORD)) or (0, len(RECORD))
@@ -678,15 +683,15 @@ def simulate_kernel(
     holds = 0
     sensing = SENSOR_MEMORY
     rng = seed
-    depth = queue_depth(sen, dt)
-    queue_t = np.empty(depth)
-    queue_b = np.empty(depth)
-    queue_s = np.empty(depth)
+    # The inputs and scratch the loop touches, as views without a reference count (core.views).
+    queue_t, queue_b, queue_s = borrowed(queue[0]), borrowed(queue[1]), borrowed(queue[2])
+    schedule_t, schedule_w, track = borrowed(schedule_t), borrowed(schedule_w), borrowed(track)
     extra = 0
-    if intruders is not None:
-        extra = intruders.shape[0]
+    if further_state is not None:
+        further, rngs, queues, primary = further_state
+        further, rngs, queues, primary = borrowed(further), borrowed(rngs), borrowed(queues), borrowed(primary)
+        extra = further.shape[0]
         variance = max(sen[SENSOR.noise], RANK_NOISE_FLOOR) ** 2
-        further, rngs, queues, primary = further_start(intruders, x[s.x_r], x[s.y_r], seed, switch0, memory, depth)
     first_nmac = -1.0
     i = np.int64(0)  # not the literal 0: callees would compile once more for Literal[int](0)
     while True:
@@ -702,7 +707,7 @@ def simulate_kernel(
         on, memory, threat, omega_ca = guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
         any_on = on
         quiet = True
-        if intruders is not None:
+        if further_state is not None:
             if extra > 0:
                 omega_ca, any_on, quiet = further_guidance(
                     law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal,
@@ -733,7 +738,7 @@ def simulate_kernel(
                 if sample < track.shape[0] - 1:  # the last segment continues beyond the track's end
                     next_change = sample * track_dt
             further_limit, further_opening = math.inf, -math.inf
-            if intruders is not None:
+            if further_state is not None:
                 if extra > 0:
                     further_limit, further_opening = further_coast_times(
                         x, u, further, sw, r_acq, stop_range, stop_distance, nmac_radius if first_nmac < 0.0 else 0.0
@@ -785,7 +790,7 @@ def simulate_kernel(
         i += span
         opening = d_next > stop_range and d_next > d
         closing_in = d_next < stop_distance
-        if intruders is not None:
+        if further_state is not None:
             if extra > 0:
                 nmac, lowc, first_nmac, opening, closing_in = further_separation(
                     t, span * dt, x[s.x_r], x[s.y_r], u[U_VR], dirs_before[0], dirs_before[1], further, z_r, nmac_radius, nmac_height,
@@ -813,7 +818,7 @@ def simulate_kernel(
         d = d_next
         dz = dz_next
     distances[0] = min_d
-    if intruders is not None:
+    if further_state is not None:
         for j in range(extra):
             distances[j + 1] = further[j, FURTHER.min]
             if further[j, FURTHER.min] < min_d:
@@ -849,19 +854,22 @@ def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t
     """Row ``j`` of a batch through :func:`simulate_kernel` (arguments as :func:`simulate_batch`'s)."""
     run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
     sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
+    depth = queue_depth(sen_j, run_j[RUN.dt])
+    queue = np.empty((3, depth))
     if intruders is None:
         simulate_kernel(
-            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, n_steps,
-            switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
+            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, queue,
+            n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
         )  # fmt: skip
     else:
         count = 0
         while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
             count += 1
         distances[j, count + 1 :] = np.nan
+        further_state = further_start(intruders[j, :count], x0[j, STATE.x_r], x0[j, STATE.y_r], seeds[j], switch0[j], memory, depth)
         simulate_kernel(
-            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
-            intruders[j, :count], n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
+            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], further_state,
+            queue, n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
         )  # fmt: skip
 
 

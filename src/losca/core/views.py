@@ -1,0 +1,34 @@
+"""Array views that numba does not reference-count, for the kernel's step loop.
+
+numba counts references to every array a function receives or slices, with an atomic increment and
+decrement of the array's meminfo each time, and its pruning pass keeps most of those around inlined
+calls. In the step loop they were 10 atomic operations a step (the sensor's three queue arrays, the
+turn schedule's two) and about 40 % of a step's time (``benchmarks/profile_kernel.py``;
+docs/performance.md, "Reference counts in the step"). A view made by :func:`borrowed` has no meminfo,
+so numba's counting skips it and every slice of it.
+
+Borrow only what outlives the view and what the caller does not read back: the kernel's inputs and
+the scratch its caller allocates for it (numba frees an array after its last use in a function, so
+an array allocated beside the view could be freed under it). Stores through a borrowed view into an
+array the caller reads afterwards were dropped by the optimiser (the NaN rows after an early stop in
+a recorded run); what the caller reads is written through the arrays themselves.
+"""
+
+from numba import types
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
+
+
+@intrinsic
+def borrowed(typingctx, array):
+    """A view of ``array`` (same type, data, shape and strides) without a meminfo."""
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        source = make_array(array)(context, builder, value=args[0])
+        view = make_array(array)(context, builder)
+        populate_array(view, data=source.data, shape=source.shape, strides=source.strides, itemsize=source.itemsize, meminfo=None)
+        return view._getvalue()
+
+    return array(array), codegen
