@@ -204,18 +204,25 @@ def goals(figures: dict) -> list[dict]:
 def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
     on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
-    the full horizon), on ``straight-line-v1`` with the paper law, 1 core, best of three; 1 is linear."""
+    the full horizon), on ``straight-line-v1`` with the paper law, 1 core, best of three with the two sizes
+    timed in turn; 1 is linear."""
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
     campaign = lower(spec, draws, avoidance=True)
     run_batch(replace(campaign.rows(slice(0, 2)), n_steps=50), 1)
 
-    def best(batch: Batch) -> float:
-        return min(_timed(lambda: run_batch(batch, 1))[1] for _ in range(REPEATS))
+    def ratio(large: Batch, small: Batch) -> float:
+        """Best time of ``large`` over best time of ``small``, the two timed in turn (a slow spell of the
+        machine then slows both, not one)."""
+        t_large, t_small = math.inf, math.inf
+        for _ in range(REPEATS):
+            t_large = min(t_large, _timed(lambda: run_batch(large, 1))[1])
+            t_small = min(t_small, _timed(lambda: run_batch(small, 1))[1])
+        return t_large / t_small
 
-    encounters = math.log(best(campaign) / best(campaign.rows(slice(0, n)))) / math.log(4.0)
+    encounters = math.log(ratio(campaign, campaign.rows(slice(0, n)))) / math.log(4.0)
     stepping = _stepping(campaign.rows(slice(0, n // 4)))
-    horizon = math.log(best(stepping) / best(replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
+    horizon = math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
     return {"encounters": float(encounters), "horizon": float(horizon)}
 
 

@@ -851,7 +851,8 @@ _N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBST
 @njit(cache=True, inline="always")
 def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
              records, summaries, finals, distances):  # fmt: skip
-    """Row ``j`` of a batch through :func:`simulate_kernel` (arguments as :func:`simulate_batch`'s)."""
+    """Row ``j`` of a batch through :func:`simulate_kernel` (arguments as :func:`simulate_batch`'s), with the
+    scratch it borrows: the latency queue and the further intruders' state, owned here for the call."""
     run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
     sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
     depth = queue_depth(sen_j, run_j[RUN.dt])
