@@ -201,7 +201,7 @@ def heading_directions(x):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hold_step(x, dirs, u, uav, t, dt, obstacle_motion, schedule_t, schedule_w):
     """Propagate every vehicle exactly over the hold [t, t + dt] [s] with the commands ``u``.
 
