@@ -1,17 +1,17 @@
 """Array views that numba does not reference-count, for the kernel's step loop.
 
 numba counts references to every array a function receives or slices, with an atomic increment and
-decrement of the array's meminfo each time, and its pruning pass keeps most of those around inlined
-calls. In the step loop they were 10 atomic operations a step (the sensor's three queue arrays, the
-turn schedule's two) and about 40 % of a step's time (``benchmarks/profile_kernel.py``;
-docs/performance.md, "Reference counts in the step"). A view made by :func:`borrowed` has no meminfo,
-so numba's counting skips it and every slice of it.
+decrement of the array's meminfo each time, and its pruning pass left those of the step loop in
+place: 10 atomic operations a step (the sensor's three queue arrays, the turn schedule's two), 40-45 %
+of the engine's samples under perf (docs/performance.md, "Reference counts in the step"). A view made
+by :func:`borrowed` has no meminfo, so numba's counting skips it and every slice of it.
 
 Borrow only what outlives the view and what the caller does not read back: the kernel's inputs and
 the scratch its caller allocates for it (numba frees an array after its last use in a function, so
-an array allocated beside the view could be freed under it). Stores through a borrowed view into an
-array the caller reads afterwards were dropped by the optimiser (the NaN rows after an early stop in
-a recorded run); what the caller reads is written through the arrays themselves.
+an array allocated beside the view could be freed under it). Stores through a borrowed view of an
+array that only the caller read afterwards were lost in the compiled kernel (the NaN rows after an
+early stop in a recorded run; ``tests/test_engine.py``); what the caller reads is written through the
+arrays themselves.
 """
 
 from numba import types
