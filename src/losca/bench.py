@@ -36,6 +36,8 @@ from .seeds import generator
 
 SPEC = "straight-line-v1"
 REPEATS = 3
+SCALING_REPEATS = 5
+"""Best of how many for the time exponents: a ratio of two times needs more than one time does."""
 USER_LAW = "bench-user-paper"
 
 
@@ -182,7 +184,7 @@ GOALS = (
     Goal("speedup from every core, per core (1.8x from 2)", "parallel_efficiency", low=0.9),
     Goal("10^6 paired encounters of straight-line-v1 [s], projected", "campaign_projected_s_for_1e6_pairs", high=60.0),
     Goal("time against the number of encounters, exponent", "time_exponent.encounters", low=0.95, high=1.05),
-    Goal("time against the horizon, exponent", "time_exponent.horizon", low=0.95, high=1.05),
+    Goal("time against the horizon at the same work per step, exponent", "time_exponent.horizon_same_work", low=0.95, high=1.05),
 )
 """The speed goals of the engine on the machine it runs on (those a bench can measure; a whole 10^6 campaign's
 wall time and memory, the Dask path and the cold start are measured by ``benchmarks/``)."""
@@ -202,10 +204,19 @@ def goals(figures: dict) -> list[dict]:
 
 
 def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
-    """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
-    on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
-    the full horizon), on ``straight-line-v1`` with the paper law, 1 core, best of three with the two sizes
-    timed in turn; 1 is linear."""
+    """Exponents of the time (1 is linear) against the number of encounters and against the horizon, on
+    ``straight-line-v1``, 1 core, best of :data:`SCALING_REPEATS` with the two sizes timed in turn.
+
+    - ``encounters``: campaign mode (coasting and the early stop on), the paper law; n and 4n encounters.
+    - ``horizon_same_work``: stepping (every hold integrated), n / 4 encounters at half and at the full
+      horizon, on the unavoided arm, where every step flies the same straight holds of the UAV and the
+      obstacle through the same sensor, chord minimum and cross-track (only the NMAC and well-clear chord
+      tests end, at the first NMAC, 120 s in): how the engine's cost grows with the number of steps, the
+      goal's figure.
+    - ``horizon``: the same with the paper law, whose steps are not alike: the UAV turns from detection
+      until the obstacle is lost and then holds its heading, and a straight step is cheaper than a turning
+      one, so the second half of the horizon costs less per step and the exponent falls below 1.
+    """
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
     campaign = lower(spec, draws, avoidance=True)
@@ -215,15 +226,21 @@ def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
         """Best time of ``large`` over best time of ``small``, the two timed in turn (a slow spell of the
         machine then slows both, not one)."""
         t_large, t_small = math.inf, math.inf
-        for _ in range(REPEATS):
+        for _ in range(SCALING_REPEATS):
             t_large = min(t_large, _timed(lambda: run_batch(large, 1))[1])
             t_small = min(t_small, _timed(lambda: run_batch(small, 1))[1])
         return t_large / t_small
 
+    def horizon_exponent(stepping: Batch) -> float:
+        return math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
+
     encounters = math.log(ratio(campaign, campaign.rows(slice(0, n)))) / math.log(4.0)
-    stepping = _stepping(campaign.rows(slice(0, n // 4)))
-    horizon = math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
-    return {"encounters": float(encounters), "horizon": float(horizon)}
+    unavoided = lower(spec, draws, avoidance=False).rows(slice(0, n // 4))
+    return {
+        "encounters": float(encounters),
+        "horizon_same_work": float(horizon_exponent(_stepping(unavoided))),
+        "horizon": float(horizon_exponent(_stepping(campaign.rows(slice(0, n // 4))))),
+    }
 
 
 def _timed(fn):
