@@ -1,12 +1,15 @@
 """DO-365 well clear against NASA DAIDALUS v2.0.4's gold alerting outputs, row by row."""
 
 import json
+import math
 from importlib import resources
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from losca.cli import main
-from losca.core.separation import chord_inside, wcv_horizontal, wcv_vertical
+from losca.core.separation import chord_closest, chord_inside, chord_minimum, may_come_within, wcv_horizontal, wcv_vertical
 from losca.wellclear import WellClearError, alerting_rows, format_csv, load_configuration, load_scenario, parse_scenario
 from tests.paths import DATA
 
@@ -114,3 +117,32 @@ def test_the_detection_interval_starts_at_zero_exactly_when_the_kernels_predicat
         assert (t_in == 0.0) == now
         agree += now
     assert agree > 100  # both kinds of state were drawn
+
+
+_COORD = st.floats(-1e5, 1e5, allow_nan=False)
+
+
+@settings(max_examples=2000, deadline=None)
+@given(_COORD, _COORD, _COORD, _COORD, st.floats(1e-3, 1e4), st.floats(-1.0, 1.0))
+def test_the_steps_chord_filter_never_hides_an_entry_or_a_new_minimum(ax, ay, ex, ey, radius, nudge):
+    """The step skips chord_inside and the minimum's sqrt where may_come_within is False; there, the chord
+    never enters the radius and its distance is above it. Chords are also aimed to pass within 1e-12 of
+    the radius on either side (``nudge``), where rounding decides."""
+    ee = ex * ex + ey * ey
+    if ee > 0.0:  # slide the chord sideways so that the line passes at radius (1 + 1e-12 nudge)
+        ux, uy = -ey / math.sqrt(ee), ex / math.sqrt(ee)
+        along = (ax * ex + ay * ey) / ee
+        offset = radius * (1.0 + 1e-12 * nudge)
+        ax, ay = along * ex + offset * ux, along * ey + offset * uy
+    closest_sq, _ = chord_closest(ax, ay, ex, ey)
+    ends_sq = ax * ax + ay * ay + (ax + ex) ** 2 + (ay + ey) ** 2
+    if not may_come_within(closest_sq, radius, ends_sq):
+        assert not chord_inside(ax, ay, ex, ey, 0.0, 0.0, radius, 1.0)
+        assert chord_minimum(ax, ay, ex, ey)[0] > radius
+
+
+def test_the_chord_filter_passes_the_chords_that_come_near():
+    """It filters: a chord 1 % beyond the radius is skipped, one at the radius is not."""
+    assert not may_come_within(101.0**2, 100.0, 2 * 500.0**2)
+    assert may_come_within(100.0**2, 100.0, 2 * 500.0**2)
+    assert may_come_within(chord_closest(-500.0, 100.0, 1000.0, 0.0)[0], 100.0, 2 * 510.0**2)

@@ -25,7 +25,7 @@ from .laws import attacker_speed, attacker_turn_rate, saturate, track_bearing, t
 from .layout import layout
 from .random import jumped
 from .sensors import SENSOR, SENSOR_MEMORY, is_ideal, queue_depth, sense
-from .separation import chord_inside, chord_minimum, wcv_horizontal, wcv_vertical
+from .separation import chord_closest, chord_inside, may_come_within, wcv_horizontal, wcv_vertical
 from .switching import DETECTION, NEVER, SWITCH, THREAT_MEMORY, TIME, threat_test, update_switch
 from .views import borrowed
 
@@ -534,17 +534,22 @@ def further_separation(t, span, x_r, y_r, v_r, c_r, s_r, further, z_r, nmac_radi
         row[FURTHER.x], row[FURTHER.y], row[FURTHER.psi], row[FURTHER.cos], row[FURTHER.sin] = xj, yj, psij, cj, sj
         bx, by = xj - x_r, yj - y_r
         ex, ey = bx - ax, by - ay
-        segment, frac = chord_minimum(ax, ay, ex, ey)
-        if segment < row[FURTHER.min]:
-            row[FURTHER.min] = segment
-            row[FURTHER.t_min] = t + frac * span
-        if nmac_radius > 0.0 and chord_inside(ax, ay, ex, ey, dz, 0.0, nmac_radius, nmac_height):
-            nmac = True
-            if first_nmac < 0.0:
-                first_nmac = j + 1.0
-        if dthr > 0.0 and not lowc:
+        closest_sq, frac = chord_closest(ax, ay, ex, ey)
+        d_next_sq = bx * bx + by * by
+        ends_sq = row[FURTHER.dist] * row[FURTHER.dist] + d_next_sq
+        if may_come_within(closest_sq, row[FURTHER.min], ends_sq):
+            segment = math.sqrt(closest_sq)
+            if segment < row[FURTHER.min]:
+                row[FURTHER.min] = segment
+                row[FURTHER.t_min] = t + frac * span
+        if nmac_radius > 0.0 and may_come_within(closest_sq, nmac_radius, ends_sq):
+            if chord_inside(ax, ay, ex, ey, dz, 0.0, nmac_radius, nmac_height):
+                nmac = True
+                if first_nmac < 0.0:
+                    first_nmac = j + 1.0
+        if dthr > 0.0 and not lowc and may_come_within(closest_sq, dthr, ends_sq):
             lowc = chord_inside(ax, ay, ex, ey, dz, 0.0, dthr, zthr)
-        d_next = math.sqrt(bx * bx + by * by)
+        d_next = math.sqrt(d_next_sq)
         opening = opening and d_next > stop_range and d_next > row[FURTHER.dist]
         closing_in = closing_in or d_next < stop_distance
         row[FURTHER.ax], row[FURTHER.ay], row[FURTHER.dist] = bx, by, d_next
@@ -775,18 +780,22 @@ def simulate_kernel(
         by = x[s.y_o] - x[s.y_r]
         ex = bx - ax
         ey = by - ay
-        seg_d, frac = chord_minimum(ax, ay, ex, ey)
-        if seg_d < min_d:
-            min_d = seg_d
-            t_min = t + frac * span * dt
-            vertical_at_min = abs(dz + frac * (dz_next - dz))
-        if nmac_radius > 0.0 and not nmac:
+        closest_sq, frac = chord_closest(ax, ay, ex, ey)
+        d_next_sq = bx * bx + by * by
+        ends_sq = d * d + d_next_sq
+        if may_come_within(closest_sq, min_d, ends_sq):
+            seg_d = math.sqrt(closest_sq)
+            if seg_d < min_d:
+                min_d = seg_d
+                t_min = t + frac * span * dt
+                vertical_at_min = abs(dz + frac * (dz_next - dz))
+        if nmac_radius > 0.0 and not nmac and may_come_within(closest_sq, nmac_radius, ends_sq):
             nmac = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, nmac_radius, nmac_height)
             if nmac:
                 first_nmac = 0.0
-        if dthr > 0.0 and not lowc:
+        if dthr > 0.0 and not lowc and may_come_within(closest_sq, dthr, ends_sq):
             lowc = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, dthr, zthr)
-        d_next = math.sqrt(bx * bx + by * by)
+        d_next = math.sqrt(d_next_sq)
         i += span
         opening = d_next > stop_range and d_next > d
         closing_in = d_next < stop_distance
