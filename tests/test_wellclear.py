@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from losca.cli import main
-from losca.core.separation import chord_closest, chord_inside, chord_minimum, may_come_within, wcv_horizontal, wcv_vertical
+from losca.core.separation import chord_closest, chord_inside, may_come_within, wcv_horizontal, wcv_vertical
 from losca.wellclear import WellClearError, alerting_rows, format_csv, load_configuration, load_scenario, parse_scenario
 from tests.paths import DATA
 
@@ -138,7 +138,7 @@ def test_the_steps_chord_filter_never_hides_an_entry_or_a_new_minimum(ax, ay, ex
     ends_sq = ax * ax + ay * ay + (ax + ex) ** 2 + (ay + ey) ** 2
     if not may_come_within(closest_sq, radius, ends_sq):
         assert not chord_inside(ax, ay, ex, ey, 0.0, 0.0, radius, 1.0)
-        assert chord_minimum(ax, ay, ex, ey)[0] > radius
+        assert math.sqrt(closest_sq) > radius
 
 
 def test_the_chord_filter_passes_the_chords_that_come_near():

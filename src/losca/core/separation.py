@@ -79,20 +79,13 @@ def chord_closest(ax, ay, ex, ey):
 
 
 @njit(cache=True, inline="always")
-def chord_minimum(ax, ay, ex, ey):
-    """Closest approach to the origin along the chord from (ax, ay) to (ax + ex, ay + ey) [m]:
-    (its distance [m], the fraction of the chord at which it falls)."""
-    closest_sq, frac = chord_closest(ax, ay, ex, ey)
-    return math.sqrt(closest_sq), frac
-
-
-@njit(cache=True, inline="always")
 def may_come_within(closest_sq, radius, ends_sq):
     """False only where a chord certainly stays farther than ``radius`` [m] from the origin: its squared
     closest distance ``closest_sq`` [m^2] (:func:`chord_closest`) exceeds radius^2 by more than rounding can
     explain. ``ends_sq``: the sum of its two ends' squared distances [m^2], which bounds every operand's
     square (a squared distance along a chord is largest at one end); the margin, 1e-6 of radius^2 plus 1e-9
-    of ``ends_sq``, is six orders above the rounding of :func:`chord_minimum` and :func:`chord_inside`. The
-    step calls those two only where this is True, so their answers are those they would give everywhere:
-    the minimum distance (sqrt is monotone) and every NMAC and well-clear verdict, bit for bit."""
+    of ``ends_sq``, is six orders above the rounding of the closest distance and of :func:`chord_inside`.
+    The step takes the square root and calls that test only where this is True, so their answers are those
+    they would give everywhere: the minimum distance (sqrt is monotone) and every NMAC and well-clear
+    verdict, bit for bit."""
     return closest_sq <= radius * radius * (1.0 + 1e-6) + 1e-9 * ends_sq
