@@ -239,7 +239,7 @@ def test_bench_says_which_speed_goals_its_figures_meet():
 
     figures = {
         "batch_to_floor_ratio": 0.5, "parallel_efficiency": 0.85, "campaign_projected_s_for_1e6_pairs": 320.0,
-        "time_exponent": {"encounters": 0.99, "horizon_same_work": 0.94, "horizon": 0.99},
+        "time_exponent": {"encounters": 0.99, "horizon": 0.94},
     }  # fmt: skip
     checked = goals(figures)
     assert [(g["figure"], g["measured"], g["met"]) for g in checked] == [
@@ -247,7 +247,7 @@ def test_bench_says_which_speed_goals_its_figures_meet():
         ("parallel_efficiency", 0.85, False),
         ("campaign_projected_s_for_1e6_pairs", 320.0, False),
         ("time_exponent.encounters", 0.99, True),
-        ("time_exponent.horizon_same_work", 0.94, False),
+        ("time_exponent.horizon", 0.94, False),
     ]
     assert [(g["low"], g["high"]) for g in checked] == [(0.5, None), (0.9, None), (None, 60.0), (0.95, 1.05), (0.95, 1.05)]
     assert goals({**figures, "parallel_efficiency": math.nan})[1]["met"] is None  # one core: no speedup to measure

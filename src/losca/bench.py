@@ -184,7 +184,7 @@ GOALS = (
     Goal("speedup from every core, per core (1.8x from 2)", "parallel_efficiency", low=0.9),
     Goal("10^6 paired encounters of straight-line-v1 [s], projected", "campaign_projected_s_for_1e6_pairs", high=60.0),
     Goal("time against the number of encounters, exponent", "time_exponent.encounters", low=0.95, high=1.05),
-    Goal("time against the horizon at the same work per step, exponent", "time_exponent.horizon_same_work", low=0.95, high=1.05),
+    Goal("time against the horizon, exponent", "time_exponent.horizon", low=0.95, high=1.05),
 )
 """The speed goals of the engine on the machine it runs on (those a bench can measure; a whole 10^6 campaign's
 wall time and memory, the Dask path and the cold start are measured by ``benchmarks/``)."""
@@ -204,19 +204,15 @@ def goals(figures: dict) -> list[dict]:
 
 
 def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
-    """Exponents of the time (1 is linear) against the number of encounters and against the horizon, on
-    ``straight-line-v1``, 1 core, best of :data:`SCALING_REPEATS` with the two sizes timed in turn.
+    """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
+    on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
+    the full horizon), on ``straight-line-v1`` with the paper law, 1 core, best of :data:`SCALING_REPEATS`
+    with the two sizes timed in turn; 1 is linear.
 
-    - ``encounters``: campaign mode (coasting and the early stop on), the paper law; n and 4n encounters.
-    - ``horizon_same_work``: stepping (every hold integrated), n / 4 encounters at half and at the full
-      horizon, on the unavoided arm, where every step flies the same straight holds of the UAV and the
-      obstacle through the same sensor, chord minimum and cross-track (only the NMAC and well-clear chord
-      tests end, at the first NMAC, 120 s in): how the engine's cost grows with the number of steps, the
-      goal's figure.
-    - ``horizon``: the same with the paper law, whose steps are not alike: the UAV turns from detection
-      until the obstacle is lost and then holds its heading, and a straight step is cheaper than a turning
-      one, so the second half of the horizon costs less per step and the exponent falls below 1.
-    """
+    The horizon's steps are not alike: the UAV turns from detection until the obstacle is lost and then
+    holds its heading, a straight step is cheaper than a turning one, and a chord that cannot lower the
+    minimum distance skips its square root, so the second half of the horizon costs less per step than
+    the first and the exponent falls below 1."""
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
     campaign = lower(spec, draws, avoidance=True)
@@ -231,16 +227,10 @@ def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
             t_small = min(t_small, _timed(lambda: run_batch(small, 1))[1])
         return t_large / t_small
 
-    def horizon_exponent(stepping: Batch) -> float:
-        return math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
-
     encounters = math.log(ratio(campaign, campaign.rows(slice(0, n)))) / math.log(4.0)
-    unavoided = lower(spec, draws, avoidance=False).rows(slice(0, n // 4))
-    return {
-        "encounters": float(encounters),
-        "horizon_same_work": float(horizon_exponent(_stepping(unavoided))),
-        "horizon": float(horizon_exponent(_stepping(campaign.rows(slice(0, n // 4))))),
-    }
+    stepping = _stepping(campaign.rows(slice(0, n // 4)))
+    horizon = math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
+    return {"encounters": float(encounters), "horizon": float(horizon)}
 
 
 def _timed(fn):
