@@ -292,3 +292,62 @@ def test_every_command_takes_json(capsys):
     command = typer.main.get_command(app)
     for name, sub in command.commands.items():
         assert "--json" in {opt for p in sub.params for opt in p.opts}, name
+
+
+def _api_calls():
+    """(name of the argument, a call of the Python API with one argument wrong) for every public entry."""
+    from losca import fly, load_scenario, lower_scenario, make_law, register_law, sensor_profile, simulate
+    from losca.evaluation.campaign import plan_campaign
+    from losca.evaluation.compare import compare_laws
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec
+    from losca.evaluation.hindsight import hindsight_bound
+    from losca.seeds import generator
+
+    spec, scenario = load_campaign_spec("straight-line-v1"), load_scenario("paper-scenario-1-v1")
+    paper = make_law("paper")
+    for bad in NASTY:
+        yield "scenario", lambda: load_scenario(bad)
+        yield "spec", lambda: load_campaign_spec(bad)
+        yield "law", lambda: simulate(scenario, law=bad)
+        yield "sensor", lambda: simulate(scenario, sensor=bad)
+        yield "law", lambda: make_law(bad)
+        yield "register_law", lambda: register_law(bad)
+        yield "threads", lambda: fly(lower_scenario(scenario), bad)
+        yield "n", lambda: plan_campaign(spec, bad, 1)
+        yield "seed", lambda: plan_campaign(spec, 10, bad)
+        yield "seed", lambda: generator(bad, 0)
+        yield "n", lambda: draw_encounters(spec, generator(1, 0), 0, bad)
+        yield "n", lambda: compare_laws(spec, [paper], None, bad, 1)
+        yield "seed", lambda: compare_laws(spec, [paper], None, 10, bad)
+        yield "laws", lambda: compare_laws(spec, bad, None, 10, 1)
+        yield "spec", lambda: compare_laws(bad, [paper], None, 10, 1)
+        yield "sensor", lambda: hindsight_bound(spec, bad, 10, 1)
+        yield "n", lambda: hindsight_bound(spec, None, bad, 1)
+    yield "scenario", lambda: simulate(None)
+    yield "batch", lambda: fly(None)
+    yield "sensor", lambda: sensor_profile([])
+
+
+def test_the_python_api_answers_wrong_arguments_with_the_argument_named():
+    """Where a call's argument has the wrong type or value, the API raises a LoscaError that names it (a
+    traceback from deep inside, an AttributeError on a float, is not an answer); NASTY values that are
+    valid for an argument (0 as a seed, True as nothing) pass or are refused as the argument's own rule says."""
+    from losca.errors import LoscaError
+
+    refused = 0
+    for name, call in _api_calls():
+        try:
+            call()
+        except LoscaError as exc:
+            refused += 1
+            assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
+            assert "\n" not in str(exc)
+    assert refused >= 200
+
+
+def test_a_scenario_may_be_named_by_its_id():
+    from losca import load_scenario, simulate
+
+    assert simulate("paper-scenario-1-v1", obstacle_speed=18.0).min_distance == simulate(
+        load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0
+    ).min_distance

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import check_integer
+
 __all__ = ["BOOTSTRAP_KEY", "generator"]
 
 BOOTSTRAP_KEY = 0xB007
@@ -25,4 +27,4 @@ def generator(seed: int, *key: int) -> np.random.Generator:
     -------
     numpy.random.Generator
     """
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+    return np.random.default_rng(np.random.SeedSequence(check_integer("seed", seed, 0), spawn_key=key))

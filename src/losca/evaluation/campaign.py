@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import LoscaError, ParameterError
+from ..errors import LoscaError, ParameterError, check_integer
 from ..extras import require
 from ..flight.engine import BatchSummary, available_threads, run_batch
 from ..jsonio import check_output_folder, write_json
@@ -100,11 +100,7 @@ def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
     -------
     CampaignPlan
     """
-    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ENCOUNTERS:
-        raise ParameterError(f"n must be an integer in [1, {MAX_ENCOUNTERS}] (got {n!r})")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError(f"seed must be an integer >= 0 (got {seed!r})")
-    return CampaignPlan(spec, n, seed)
+    return CampaignPlan(spec, check_integer("n", n, 1, MAX_ENCOUNTERS), check_integer("seed", seed, 0))
 
 
 def compute_shard(
@@ -534,8 +530,7 @@ def run_campaign(
     """
     limit = available_threads() if dask is None else 1024
     workers = (available_threads() if dask is None else 2) if workers is None else workers
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= limit:
-        raise ParameterError(f"workers must be an integer between 1 and {limit} (got {workers!r})")
+    workers = check_integer("workers", workers, 1, limit)
     if resume and force:
         raise ParameterError("--resume and --force exclude each other: --resume keeps the shards, --force discards them")
     require("pyarrow", "campaign shards")

@@ -17,7 +17,7 @@ from ..flight.engine import run_batch
 from ..flight.laws import LawChoice
 from ..flight.sensors import SensorSpec
 from ..seeds import BOOTSTRAP_KEY, generator
-from .encounters import CampaignSpec, draw_encounters, lower
+from .encounters import CampaignSpec, check_draws, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate
 
 __all__ = ["LawResult", "compare_laws"]
@@ -79,8 +79,9 @@ def compare_laws(
     list of LawResult
         In the order of ``laws``.
     """
-    if n < 1:
-        raise ParameterError(f"n must be an integer >= 1 (got {n})")
+    n = check_draws(spec, sensor, n)
+    if not isinstance(laws, (list, tuple)) or not laws or not all(isinstance(law, LawChoice) for law in laws):
+        raise ParameterError(f"laws must be a non-empty list of LawChoice (make_law, parse_laws) (got {laws!r})")
     sums = {law.label: _Sums(by_speed=[ContributionCounts() for _ in spec.bins.obstacle_speed[:-1]]) for law in laws}
     if len(sums) != len(laws):
         raise ParameterError("laws names the same law twice (with the same parameters)")

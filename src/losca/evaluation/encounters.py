@@ -26,6 +26,7 @@ from ..core import engine as K
 from ..core import switching
 from ..core.geometry import wrap_angle
 from ..core.kinematics import propagate_arc
+from ..errors import ParameterError, check_integer
 from ..flight.engine import Batch, fly
 from ..flight.laws import LawChoice
 from ..flight.lowering import guidance_rows, initial_states, intruder_rows, obstacle_rows, run_rows, uav_rows
@@ -340,6 +341,17 @@ class EncounterDraws:
         return {**{name: getattr(self, name) for name in self.COLUMNS}, **(self.extra or {})}
 
 
+def check_draws(spec, sensor, n) -> int:
+    """What flying ``n`` paired encounters of ``spec`` with ``sensor`` (None: the spec's) needs of them, as
+    :func:`~losca.evaluation.compare.compare_laws` and :func:`~losca.evaluation.hindsight.hindsight_bound`
+    take them: ``n`` back as an int, or a :class:`~losca.errors.ParameterError` naming the argument."""
+    if not isinstance(spec, CampaignSpec):
+        raise ParameterError(f"spec must be a CampaignSpec (load_campaign_spec) (got {type(spec).__name__})")
+    if sensor is not None and not isinstance(sensor, SensorSpec):
+        raise ParameterError(f"sensor must be None (the spec's) or a SensorSpec (sensor_profile) (got {type(sensor).__name__} {sensor!r})")
+    return check_integer("n", n, 1)
+
+
 def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: int, n: int) -> EncounterDraws:
     """Draw ``n`` encounters in a fixed order from ``rng`` (same generator state, same bits).
 
@@ -358,6 +370,7 @@ def draw_encounters(spec: CampaignSpec, rng: np.random.Generator, first_index: i
     -------
     EncounterDraws
     """
+    check_integer("n", n, 0)
     if spec.from_model:
         return _draw_from_model(spec, rng, first_index, n)
     e = spec.encounter

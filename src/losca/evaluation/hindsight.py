@@ -19,7 +19,7 @@ from ..flight.engine import run_batch
 from ..flight.laws import make_law
 from ..flight.sensors import SensorSpec
 from ..seeds import BOOTSTRAP_KEY, generator
-from .encounters import CampaignSpec, draw_encounters, lower
+from .encounters import CampaignSpec, check_draws, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate
 
 __all__ = ["DURATIONS", "HindsightResult", "fly_family", "hindsight_bound"]
@@ -111,8 +111,7 @@ def hindsight_bound(
     -------
     HindsightResult
     """
-    if n < 1:
-        raise ParameterError(f"n must be an integer >= 1 (got {n})")
+    n = check_draws(spec, sensor, n)
     if not durations or min(durations) <= 0.0:
         raise ParameterError(f"durations must be positive seconds (got {list(durations)})")
     sensor = sensor if sensor is not None else spec.avoidance.sensor_spec

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_integer
 from ..flight.laws import LawChoice, get_law, make_law
 from ..seeds import generator
 from .compare import compare_laws
@@ -154,8 +154,8 @@ def tune(
         raise ParameterError(f"--design {leaked[0]} is a held-out spec: it is kept for reporting; tune on {', '.join(DESIGN_SPECS)} or your own specs")
     if not design:
         raise ParameterError(f"name at least one --design spec (for example {DESIGN_SPECS[0]})")
-    if not 1 <= points <= 256:
-        raise ParameterError(f"--points must be in [1, 256] (got {points})")
+    check_integer("points", points, 1, 256)
+    check_integer("n", n, 1)
     rng = generator(seed, TUNE_KEY)
     names = list(box)
     raw = rng.uniform([box[k][0] for k in names], [box[k][1] for k in names], (points, len(names)))

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.dispatch import KernelCacheError, specialisation
 from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
-from ..errors import LoscaError, ParameterError
+from ..errors import LoscaError, ParameterError, check_integer
 from .laws import LawChoice
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
@@ -145,9 +145,9 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     Flown
         Summaries (layout :data:`~losca.core.engine.SUMMARY`), final states and records.
     """
-    threads = available_threads() if threads is None else threads
-    if not 1 <= threads <= available_threads():
-        raise ParameterError(f"threads must be between 1 and {available_threads()} (got {threads})")
+    if not isinstance(batch, Batch):
+        raise ParameterError(f"batch must be a Batch (lower_scenario, or evaluation.encounters.lower) (got {type(batch).__name__})")
+    threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
         need = n * (batch.n_steps + 1) * len(RECORD) * 8 / 2**30

@@ -166,6 +166,8 @@ _LOADED = False
 
 
 def _check(law: Law) -> None:
+    if not isinstance(law, Law):
+        raise ScenarioError(f"register_law takes a Law (losca.Law(name=..., command=..., ...)) (got {type(law).__name__})")
     if not law.name or not all(c.islower() or c.isdigit() or c == "-" for c in law.name):
         raise ScenarioError(f"law name must use lowercase letters, digits and '-' (got {law.name!r})")
     if law.kind not in SIGNATURES:
@@ -252,7 +254,7 @@ def get_law(name: str) -> Law:
     Law
     """
     _load()
-    if name not in _REGISTRY:
+    if not isinstance(name, str) or name not in _REGISTRY:
         raise ScenarioError(f"unknown law {name!r}: choose one of {', '.join(_REGISTRY)} (see `losca laws`)")
     return _REGISTRY[name]
 

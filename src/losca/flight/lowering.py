@@ -9,6 +9,7 @@ task (:func:`uav_rows`), the run settings (:func:`run_rows`), the guidance — l
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -259,6 +260,19 @@ def _scenario_switch(avoidance) -> tuple[dict, float, float]:
     return {"mode": switching.DETECTION, "t_on": 0.0, "t_off": 0.0, "latched": 1.0 if sw.latched else 0.0}, sw.acquire_range, release
 
 
+def as_scenario(scenario):
+    """``scenario`` itself if it is a :class:`~losca.scenarios.schema.Scenario`, or the one a built-in id or a
+    TOML path names (:func:`~losca.scenarios.load_scenario`)."""
+    from ..scenarios import load_scenario
+    from ..scenarios.schema import Scenario
+
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, os.PathLike)):
+        return load_scenario(scenario)
+    raise ScenarioError(f"scenario must be a Scenario (load_scenario), a built-in id or a path to a .toml file (got {type(scenario).__name__})")
+
+
 def lower_scenario(
     scenario, *, obstacle_speed: float | None = None, avoidance: bool = True,
     law: LawChoice | str | None = None, sensor: SensorSpec | str | None = None,
@@ -267,8 +281,8 @@ def lower_scenario(
 
     Parameters
     ----------
-    scenario : losca.scenarios.schema.Scenario
-        The scenario.
+    scenario : losca.scenarios.schema.Scenario, str or Path
+        The scenario, or a built-in id or a TOML path (:func:`as_scenario`).
     obstacle_speed : float, optional
         Override of ``obstacle.speed`` [m/s] (straight and turn-schedule obstacles only).
     avoidance : bool
@@ -278,9 +292,10 @@ def lower_scenario(
     sensor : SensorSpec or str, optional
         Override of the scenario's sensor (a profile name or a spec).
     """
+    scenario = as_scenario(scenario)
     obstacle = scenario.obstacle
     if obstacle_speed is not None:
-        if not (isinstance(obstacle_speed, (int, float)) and 0 <= obstacle_speed <= MAX_SPEED):
+        if isinstance(obstacle_speed, bool) or not (isinstance(obstacle_speed, (int, float)) and 0 <= obstacle_speed <= MAX_SPEED):
             raise ScenarioError(f"obstacle_speed must lie in [0, {MAX_SPEED:g}] m/s (got {obstacle_speed!r})")
         if obstacle.kind not in ("straight", "turn-schedule"):
             raise ScenarioError(f"obstacle_speed applies to 'straight' and 'turn-schedule' obstacles (scenario has {obstacle.kind!r})")
@@ -288,6 +303,8 @@ def lower_scenario(
         from .laws import parse_law
 
         law = parse_law(law)
+    elif law is not None and not isinstance(law, LawChoice):
+        raise ScenarioError(f"law must be a name like 'biased:beta=0.5' or a LawChoice (make_law) (got {type(law).__name__} {law!r})")
     uav, state, path = uav_rows(scenario.uav, 1)
     run = run_rows(scenario.simulation.control_rate, path, 1)
     switch, acquire, release = _scenario_switch(scenario.avoidance)

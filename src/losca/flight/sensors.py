@@ -121,6 +121,8 @@ def sensor_profile(name: str | SensorSpec) -> SensorSpec:
     """
     if isinstance(name, SensorSpec):
         return name
+    if not isinstance(name, str):
+        raise ScenarioError(f"sensor must be a profile name ({', '.join(PROFILES)}) or a SensorSpec (got {type(name).__name__} {name!r})")
     if name not in PROFILES:
         raise ScenarioError(f"unknown sensor profile {name!r}: choose one of {', '.join(PROFILES)}")
     return PROFILES[name]

@@ -12,7 +12,7 @@ from ..extras import require
 from ..jsonio import write_json
 from .engine import Batch, fly
 from .laws import LawChoice
-from .lowering import lower_scenario
+from .lowering import as_scenario, lower_scenario
 from .sensors import SensorSpec
 
 __all__ = ["SimulationResult", "avoidance_intervals", "fly_single", "simulate"]
@@ -119,8 +119,8 @@ def simulate(
 
     Parameters
     ----------
-    scenario : losca.scenarios.Scenario
-        The scenario (``load_scenario``).
+    scenario : losca.scenarios.Scenario, str or Path
+        The scenario (``load_scenario``), or a built-in id or a TOML path.
     obstacle_speed : float, optional
         Override of the obstacle's speed [m/s] (straight and turn-schedule obstacles).
     avoidance : bool
@@ -135,6 +135,7 @@ def simulate(
     SimulationResult
         The time series and its summary (SI units).
     """
+    scenario = as_scenario(scenario)
     batch = lower_scenario(scenario, obstacle_speed=obstacle_speed, avoidance=avoidance, law=law, sensor=sensor)
     flown = fly(batch, threads=1, record=True)
     data, summary = flown.series(0), flown.summaries[0]

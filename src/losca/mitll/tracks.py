@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from ..core.bayesnet import transition_walk
-from ..errors import LoscaError, ParameterError
+from ..errors import LoscaError, ParameterError, check_integer
 from .model import EncounterModel
 
 __all__ = ["KNOT", "FOOT", "FOOT_PER_MINUTE", "TRACK_COLUMNS", "Tracks", "sample_initial", "sample_tracks"]
@@ -160,8 +160,7 @@ def sample_tracks(
     -------
     Tracks
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-        raise ParameterError(f"n must be an integer >= 0 (got {n!r})")
+    check_integer("n", n, 0)
     if isinstance(duration, bool) or not isinstance(duration, int) or not 1 <= duration <= 3600:
         raise ParameterError(f"duration must be a whole number of seconds in [1, 3600] (got {duration!r})")
     if conditioning not in ("markov", "upstream"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -44,6 +45,8 @@ def load_scenario(name: str | Path) -> Scenario:
 
 def load_document(name, folder: str, parse, noun: str):
     """Read a built-in TOML document (by id, from ``folder``) or a user file, and parse it."""
+    if not isinstance(name, (str, os.PathLike)):
+        raise ScenarioError(f"{noun} must be a built-in id or a path to a .toml file (got {type(name).__name__} {name!r})")
     path = Path(name)
     builtins = _builtin_files(folder)
     if path.is_file():
