@@ -7,7 +7,10 @@ import os
 import subprocess
 import sys
 import tomllib
+from dataclasses import replace
 
+import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -325,6 +328,7 @@ def _api_calls():
         yield "n", lambda: hindsight_bound(spec, None, bad, 1)
     yield "scenario", lambda: simulate(None)
     yield "batch", lambda: fly(None)
+
     yield "sensor", lambda: sensor_profile([])
 
 
@@ -351,3 +355,17 @@ def test_a_scenario_may_be_named_by_its_id():
     assert simulate("paper-scenario-1-v1", obstacle_speed=18.0).min_distance == simulate(
         load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0
     ).min_distance
+
+
+@pytest.mark.parametrize(
+    "name, wrong",
+    [("x0", np.zeros((1, 3))), ("params", np.zeros((1, 0))), ("seeds", np.zeros(2, np.uint64)), ("n_steps", -1),
+     ("track", np.zeros((1, 4))), ("intruders", np.zeros((1, 2, 2)))],
+)  # fmt: skip
+def test_a_batch_the_kernel_would_read_out_of_bounds_is_refused(name, wrong):
+    """The kernel checks nothing; fly refuses a hand-made batch whose arrays do not fit their layouts."""
+    from losca import fly, lower_scenario
+    from losca.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=rf"batch\.{name} must"):
+        fly(replace(lower_scenario("paper-scenario-1-v1"), **{name: wrong}))

@@ -15,7 +15,9 @@ import numba
 import numpy as np
 
 from ..core.dispatch import KernelCacheError, specialisation
-from ..core.engine import INTRUDER, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, simulate_batch
+from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
+from ..core.sensors import SENSOR
+from ..core.switching import SWITCH
 from ..errors import LoscaError, ParameterError, check_integer
 from .laws import LawChoice
 
@@ -145,8 +147,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     Flown
         Summaries (layout :data:`~losca.core.engine.SUMMARY`), final states and records.
     """
-    if not isinstance(batch, Batch):
-        raise ParameterError(f"batch must be a Batch (lower_scenario, or evaluation.encounters.lower) (got {type(batch).__name__})")
+    _check_batch(batch)
     threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
@@ -170,6 +171,27 @@ def entry_point(dispatcher, key: str, *arguments):
         return specialisation(dispatcher, key, *arguments)
     except KernelCacheError as exc:
         raise LoscaError(str(exc)) from None
+
+
+def _check_batch(batch) -> None:
+    """Refuse a batch whose arrays the kernel would read out of bounds (it checks nothing): each row group
+    (N, its layout's width), the law's parameter row, the schedules, seeds, track and intruders."""
+    if not isinstance(batch, Batch):
+        raise ParameterError(f"batch must be a Batch (lower_scenario, or evaluation.encounters.lower) (got {type(batch).__name__})")
+    n, m = len(batch), np.shape(batch.schedule_t)[-1]
+    shapes = {"x0": (n, len(STATE)), "run": (n, len(RUN)), "uav": (n, len(UAV)), "obstacle": (n, len(OBSTACLE)),
+              "switch": (n, len(SWITCH)), "sensor": (n, len(SENSOR)), "params": (n, len(batch.law.law.params)),
+              "schedule_t": (n, m), "schedule_w": (n, m), "seeds": (n,), "track": (n, "K", 3), "intruders": (n, "J", len(INTRUDER))}  # fmt: skip
+    for name, shape in shapes.items():
+        value = getattr(batch, name)
+        if value is None and name in ("track", "intruders"):
+            continue
+        got = np.shape(value)
+        if len(got) != len(shape) or any(isinstance(want, int) and want != size for want, size in zip(shape, got)):
+            raise ParameterError(f"batch.{name} must have shape ({', '.join(map(str, shape))}{',' * (len(shape) == 1)}) (got {got})")
+    check_integer("batch.n_steps", batch.n_steps, 0)
+    if np.any(batch.obstacle[:, OBSTACLE.kind] == OBSTACLE_TRACK) and (batch.track is None or np.shape(batch.track)[1] < 2):
+        raise ParameterError("batch.track must hold at least 2 samples per row where an obstacle flies a track (OBSTACLE_TRACK)")
 
 
 def _kernel_arguments(batch: Batch, record: bool) -> tuple:
