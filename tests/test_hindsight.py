@@ -42,7 +42,7 @@ def test_bound_clears_every_collision_course_of_straight_line():
     result = hindsight_bound(load_campaign_spec("straight-line-v1"), None, 200, 1, durations=(4.0, 10.0))
     assert result.bound["nmac_without"] == 200 and result.bound["nmac_with"] == 0
     assert max(m["risk_ratio"] for m in result.manoeuvres.values()) > 0.0
-    with pytest.raises(ParameterError, match="durations must be positive"):
+    with pytest.raises(ParameterError, match=r"durations must lie in \[0.001, 100000\] \(got 0.0\)"):
         hindsight_bound(load_campaign_spec("straight-line-v1"), None, 10, 1, durations=(0.0,))
 
 

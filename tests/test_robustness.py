@@ -300,11 +300,18 @@ def test_every_command_takes_json(capsys):
 def _api_calls():
     """(name of the argument, a call of the Python API with one argument wrong) for every public entry."""
     from losca import fly, load_scenario, lower_scenario, make_law, register_law, sensor_profile, simulate
-    from losca.evaluation.campaign import plan_campaign
+    from losca.evaluation.campaign import plan_campaign, run_campaign
     from losca.evaluation.compare import compare_laws
     from losca.evaluation.encounters import draw_encounters, load_campaign_spec
     from losca.evaluation.hindsight import hindsight_bound
+    from losca.evaluation.tuning import tune
+    from losca.mitll import load_model, sample_tracks
     from losca.seeds import generator
+    from losca.sixdof import fly_sixdof
+    from losca.theory.certificate import certify
+    from losca.theory.envelope import empirical_speed_limit, empirical_worst_case
+    from losca.wellclear import load_configuration
+    from losca.wellclear import load_scenario as load_daa
 
     spec, scenario = load_campaign_spec("straight-line-v1"), load_scenario("paper-scenario-1-v1")
     paper = make_law("paper")
@@ -326,18 +333,34 @@ def _api_calls():
         yield "spec", lambda: compare_laws(bad, [paper], None, 10, 1)
         yield "sensor", lambda: hindsight_bound(spec, bad, 10, 1)
         yield "n", lambda: hindsight_bound(spec, None, bad, 1)
+        yield "radii", lambda: empirical_worst_case(bad, [10.0], 4)
+        yield "headings", lambda: empirical_worst_case([1155.0], [10.0], bad)
+        yield "radius", lambda: empirical_speed_limit(bad, headings=4)
+        yield "inputs", lambda: certify(bad)
+        yield "configuration", lambda: load_configuration(bad)
+        yield "scenario", lambda: load_daa(bad)
+        yield "model", lambda: load_model(bad)
+        yield "model", lambda: sample_tracks(bad, 2, 10, generator(1, 0))
+        yield "rng", lambda: sample_tracks(load_model("fwse"), 2, 10, bad)
+        yield "prior", lambda: sample_tracks(load_model("fwse"), 2, 10, generator(1, 0), prior=bad)
+        yield "out", lambda: run_campaign(plan_campaign(spec, 10, 1), bad)
+        yield "durations", lambda: hindsight_bound(spec, None, 10, 1, durations=bad)
+        yield "box", lambda: tune("biased", bad, ["straight-line-v1"], [], 10, 2, 1)
+        yield "design", lambda: tune("biased", {"beta": (0.2, 1.2)}, bad, [], 10, 2, 1)
+        yield "batch", lambda: fly_sixdof(bad)
     yield "scenario", lambda: simulate(None)
     yield "batch", lambda: fly(None)
 
     yield "sensor", lambda: sensor_profile([])
 
 
-def test_the_python_api_answers_wrong_arguments_with_the_argument_named():
+def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path, monkeypatch):
     """Where a call's argument has the wrong type or value, the API raises a LoscaError that names it (a
     traceback from deep inside, an AttributeError on a float, is not an answer); NASTY values that are
     valid for an argument (0 as a seed, True as nothing) pass or are refused as the argument's own rule says."""
     from losca.errors import LoscaError
 
+    monkeypatch.chdir(tmp_path)  # "text" is a folder name run_campaign may write to
     refused = 0
     for name, call in _api_calls():
         try:
@@ -346,7 +369,7 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named():
             refused += 1
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
-    assert refused >= 200
+    assert refused >= 380
 
 
 def test_a_scenario_may_be_named_by_its_id():

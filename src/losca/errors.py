@@ -1,6 +1,8 @@
 """The error hierarchy. Every message names the field, the constraint and the value."""
 
+import math
 import numbers
+import os
 
 
 class LoscaError(Exception):
@@ -22,3 +24,35 @@ def check_integer(name: str, value, low: int, high: int | None = None) -> int:
         bound = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise ParameterError(f"{name} must be an integer {bound} (got {value!r})")
     return int(value)
+
+
+def check_path(name: str, value, error: type[LoscaError] = ParameterError):
+    """``value`` if it is a name or a path (str or os.PathLike); otherwise ``error`` naming ``name``."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise error(f"{name} must be a name or a path (got {type(value).__name__} {value!r})")
+    return value
+
+
+def check_numbers(name: str, values, low: float, high: float):
+    """``values`` (a number or a sequence of them) as a non-empty float array, every one finite in [low,
+    high]; otherwise a :class:`ParameterError` naming ``name``, the range and the first value outside it."""
+    import numpy as np
+
+    try:
+        array = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be numbers in [{low:g}, {high:g}] (got {values!r})") from None
+    if array.size == 0 or array.ndim != 1 or isinstance(values, bool):
+        raise ParameterError(f"{name} must be one number or a non-empty list of numbers in [{low:g}, {high:g}] (got {values!r})")
+    outside = [v for v in array if not (math.isfinite(v) and low <= v <= high)]
+    if outside:
+        raise ParameterError(f"{name} must lie in [{low:g}, {high:g}] (got {float(outside[0])!r})")
+    return array
+
+
+def check_number(name: str, value, low: float, high: float) -> float:
+    """``value`` as a float if it is one finite real number (a bool is not) in [low, high]; otherwise a
+    :class:`ParameterError` naming ``name``, the range and the value."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and low <= value <= high):
+        raise ParameterError(f"{name} must be a number in [{low:g}, {high:g}] (got {value!r})")
+    return float(value)

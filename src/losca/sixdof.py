@@ -44,7 +44,7 @@ from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError
-from .flight.engine import Batch, entry_point
+from .flight.engine import Batch, check_batch, entry_point
 from .flight.sim import avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
@@ -364,6 +364,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     SixDofResult
         The time series at the control rate and the minimum distance [m].
     """
+    check_batch(batch)
     if batch.law.law.full_info:
         raise ParameterError(f"the 6-DOF run flies LOS-only laws only (got the full-info baseline {batch.law.name!r})")
     if batch.intruders is not None and not np.isnan(batch.intruders[0, :, 0]).all():

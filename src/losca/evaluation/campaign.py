@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import LoscaError, ParameterError, check_integer
+from ..errors import LoscaError, ParameterError, check_integer, check_path
 from ..extras import require
 from ..flight.engine import BatchSummary, available_threads, run_batch
 from ..jsonio import check_output_folder, write_json
@@ -534,6 +534,9 @@ def run_campaign(
     if resume and force:
         raise ParameterError("--resume and --force exclude each other: --resume keeps the shards, --force discards them")
     require("pyarrow", "campaign shards")
+    if not isinstance(plan, CampaignPlan):
+        raise ParameterError(f"plan must be a CampaignPlan (plan_campaign) (got {type(plan).__name__})")
+    out = Path(check_path("out", out))
     _check_folder(plan, out, resume, force)
     client, cluster = _dask_client(dask, workers) if dask is not None else (None, None)
     try:

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ParameterError
+from ..errors import check_numbers
 from ..flight.engine import run_batch
 from ..flight.laws import make_law
 from ..flight.sensors import SensorSpec
 from ..seeds import BOOTSTRAP_KEY, generator
+from ..spec import MAX_DURATION
 from .encounters import CampaignSpec, check_draws, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate
 
@@ -112,8 +113,7 @@ def hindsight_bound(
     HindsightResult
     """
     n = check_draws(spec, sensor, n)
-    if not durations or min(durations) <= 0.0:
-        raise ParameterError(f"durations must be positive seconds (got {list(durations)})")
+    durations = tuple(float(d) for d in check_numbers("durations", durations, 1e-3, MAX_DURATION))
     sensor = sensor if sensor is not None else spec.avoidance.sensor_spec
     bound = ContributionCounts()
     by_speed = [ContributionCounts() for _ in spec.bins.obstacle_speed[:-1]]

@@ -16,11 +16,12 @@ and its extra path the mean of its mean extra paths.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, check_integer
+from ..errors import ParameterError, check_integer, check_number
 from ..flight.laws import LawChoice, get_law, make_law
 from ..seeds import generator
 from .compare import compare_laws
@@ -149,6 +150,15 @@ def tune(
     -------
     TuneResult
     """
+    get_law(law)
+    for name, specs in (("design", design), ("held_out", held_out)):
+        if not isinstance(specs, (list, tuple)) or not all(isinstance(spec, (str, os.PathLike)) for spec in specs):
+            raise ParameterError(f"{name} must be a list of spec ids or paths (got {specs!r})")
+    if not isinstance(box, dict) or not box or not all(isinstance(b, (tuple, list)) and len(b) == 2 for b in box.values()):
+        raise ParameterError(f"box must map parameter names to (low, high), as parse_box gives it (got {box!r})")
+    for name, (low, high) in box.items():
+        if check_number(f"box[{name!r}] low", low, -math.inf, math.inf) >= check_number(f"box[{name!r}] high", high, -math.inf, math.inf):
+            raise ParameterError(f"box[{name!r}]: low must be below high (got {low!r} >= {high!r})")
     leaked = [s for s in design if s in HELD_OUT_SPECS]
     if leaked:
         raise ParameterError(f"--design {leaked[0]} is a held-out spec: it is kept for reporting; tune on {', '.join(DESIGN_SPECS)} or your own specs")

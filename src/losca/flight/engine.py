@@ -147,7 +147,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
     Flown
         Summaries (layout :data:`~losca.core.engine.SUMMARY`), final states and records.
     """
-    _check_batch(batch)
+    check_batch(batch)
     threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
@@ -173,7 +173,7 @@ def entry_point(dispatcher, key: str, *arguments):
         raise LoscaError(str(exc)) from None
 
 
-def _check_batch(batch) -> None:
+def check_batch(batch) -> None:
     """Refuse a batch whose arrays the kernel would read out of bounds (it checks nothing): each row group
     (N, its layout's width), the law's parameter row, the schedules, seeds, track and intruders."""
     if not isinstance(batch, Batch):

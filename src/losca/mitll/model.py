@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import LoscaError
+from ..errors import LoscaError, check_path
 
 __all__ = ["BUILTIN_MODELS", "EncounterModel", "ModelFileError", "Network", "builtin_model_names", "load_model", "parse_model"]
 
@@ -142,7 +142,7 @@ def load_model(name: str | Path) -> EncounterModel:
     -------
     EncounterModel
     """
-    if isinstance(name, str) and name in BUILTIN_MODELS:
+    if check_path("model", name, ModelFileError) in BUILTIN_MODELS:
         text = resources.files("losca.mitll").joinpath("data", BUILTIN_MODELS[name]).read_bytes()
         return parse_model(text, name)
     path = Path(name)

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from ..core.bayesnet import transition_walk
-from ..errors import LoscaError, ParameterError, check_integer
+from ..errors import LoscaError, ParameterError, check_integer, check_number
 from .model import EncounterModel
 
 __all__ = ["KNOT", "FOOT", "FOOT_PER_MINUTE", "TRACK_COLUMNS", "Tracks", "sample_initial", "sample_tracks"]
@@ -160,13 +160,16 @@ def sample_tracks(
     -------
     Tracks
     """
+    if not isinstance(model, EncounterModel):
+        raise ParameterError(f"model must be an EncounterModel (load_model) (got {type(model).__name__})")
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"rng must be a numpy.random.Generator (got {type(rng).__name__})")
     check_integer("n", n, 0)
     if isinstance(duration, bool) or not isinstance(duration, int) or not 1 <= duration <= 3600:
         raise ParameterError(f"duration must be a whole number of seconds in [1, 3600] (got {duration!r})")
     if conditioning not in ("markov", "upstream"):
         raise ParameterError(f"conditioning must be 'markov' or 'upstream' (got {conditioning!r})")
-    if not (prior >= 0.0 and math.isfinite(prior)):
-        raise ParameterError(f"prior must be a finite number >= 0 (got {prior!r})")
+    check_number("prior", prior, 0.0, math.inf)
     index = {key: model.index(label) for key, label in _LABELS.items()}
     v_edges = model.boundaries[index["v"]]
     if v_edges is None or any(model.boundaries[index[k]] is None for k in ("L", "vdot", "hdot", "psidot")):

@@ -157,6 +157,8 @@ def certify(inputs: CertificateInputs | None = None, mode: str = "paper") -> Cer
     """
     if mode not in MODES:
         raise ParameterError(f"mode must be 'paper' or 'strict' (got {mode!r})")
+    if inputs is not None and not isinstance(inputs, CertificateInputs):
+        raise ParameterError(f"inputs must be None (the paper's) or a CertificateInputs (got {type(inputs).__name__} {inputs!r})")
     c = inputs or CertificateInputs()
     strict = mode == "strict"
     if strict:

@@ -19,8 +19,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .. import defaults as D
+from ..errors import ParameterError, check_integer, check_number, check_numbers
 from ..evaluation.encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
 from ..flight.engine import run_batch
+from ..flight.laws import LawChoice
+from ..spec import MAX_RANGE, MAX_SPEED
 from .certificate import CertificateInputs, certify
 from .falsify import falsify
 
@@ -81,6 +84,10 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
     detection at R (``law`` / ``sensor``: a :class:`~losca.flight.laws.LawChoice` / sensor overriding the
     paper law and the ideal sensor). The obstacle is on an exact collision course whose CPA lies far enough ahead that
     the detector acquires at range R (as a camera would, not already inside it)."""
+    radii, speeds = check_numbers("radii", radii, 1.0, MAX_RANGE), check_numbers("speeds", speeds, 0.0, MAX_SPEED)
+    headings = check_integer("headings", headings, 1, 3600)
+    if law is not None and not isinstance(law, LawChoice):
+        raise ParameterError(f"law must be None (the paper law) or a LawChoice (make_law) (got {type(law).__name__} {law!r})")
     uav_speed = D.UAV_SPEED
     rel = np.linspace(-math.pi, math.pi, headings, endpoint=False)
     rr, vv, hh = np.meshgrid(radii, speeds, rel, indexing="ij")
@@ -124,8 +131,8 @@ def compute_envelope(
     progress=None,
 ) -> Envelope:
     base = replace(inputs or CertificateInputs(), eta0=eta0)
-    radii = np.geomspace(100.0, 5000.0, 18) if radii is None else np.asarray(radii, float)
-    speeds = np.array([0.0, 0.1, 0.2, 0.3, 0.443, 0.6, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0]) if speeds is None else np.asarray(speeds, float)
+    radii = np.geomspace(100.0, 5000.0, 18) if radii is None else check_numbers("radii", radii, 1.0, MAX_RANGE)
+    speeds = np.array([0.0, 0.1, 0.2, 0.3, 0.443, 0.6, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 20.0, 24.0, 28.0, 32.0]) if speeds is None else check_numbers("speeds", speeds, 0.0, MAX_SPEED)
     numerical = falsify(base, "strict", turn_rate_max=turn_rate_max).numerical_obstacle_speed_max
     regions = {name: np.zeros((len(radii), len(speeds)), bool) for name in REGIONS}
     for i, radius in enumerate(radii):
@@ -144,6 +151,8 @@ def compute_envelope(
 def empirical_speed_limit(radius: float, headings: int = 360, tolerance: float = 0.01, top: float = D.UAV_SPEED_MAX, law=None, sensor=None) -> float:
     """Largest V_o (to ``tolerance``) below which every tested speed keeps the worst heading's minimum
     distance at least d_sf, for detection at ``radius``: a 0.5 m/s scan, then bisection."""
+    radius, tolerance = check_number("radius", radius, 1.0, MAX_RANGE), check_number("tolerance", tolerance, 1e-6, 10.0)
+    top = check_number("top", top, 0.0, MAX_SPEED)
     scan = np.arange(0.0, top + 1e-9, 0.5)
     worst = empirical_worst_case(np.array([radius]), scan, headings, law, sensor)[0]
     unsafe = np.flatnonzero(worst < D.SAFETY_DISTANCE)

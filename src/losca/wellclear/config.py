@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from ..errors import LoscaError
+from ..errors import LoscaError, check_path
 
 __all__ = ["UNITS", "Alerter", "Configuration", "Detector", "Level", "WellClearError", "builtin_configurations", "load_configuration", "parse_configuration"]
 
@@ -217,7 +217,7 @@ def load_configuration(name: str | Path) -> Configuration:
     if isinstance(name, str) and name in BUILTIN:
         text = resources.files("losca.wellclear").joinpath("data", BUILTIN[name]).read_text(encoding="utf-8")
         return parse_configuration(text, name)
-    path = Path(name)
+    path = Path(check_path("configuration", name, WellClearError))
     if not path.is_file():
         raise WellClearError(f"configuration {str(name)!r} is neither bundled ({', '.join(builtin_configurations())}) nor a file")
     try:

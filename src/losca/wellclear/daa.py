@@ -15,6 +15,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import check_path
 from .config import UNITS, WellClearError, parse_values
 
 __all__ = ["EARTH_RADIUS", "Aircraft", "Step", "load_scenario", "parse_scenario"]
@@ -162,7 +163,7 @@ def load_scenario(path: str | Path) -> tuple[list[Step], dict]:
         from importlib import resources
 
         return parse_scenario(resources.files("losca.wellclear").joinpath("data", BUILTIN[path]).read_text(encoding="utf-8"), BUILTIN[path])
-    path = Path(path)
+    path = Path(check_path("scenario", path, WellClearError))
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
