@@ -9,7 +9,6 @@ task (:func:`uav_rows`), the run settings (:func:`run_rows`), the guidance — l
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -266,11 +265,7 @@ def as_scenario(scenario):
     from ..scenarios import load_scenario
     from ..scenarios.schema import Scenario
 
-    if isinstance(scenario, Scenario):
-        return scenario
-    if isinstance(scenario, (str, os.PathLike)):
-        return load_scenario(scenario)
-    raise ScenarioError(f"scenario must be a Scenario (load_scenario), a built-in id or a path to a .toml file (got {type(scenario).__name__})")
+    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
 
 
 def lower_scenario(

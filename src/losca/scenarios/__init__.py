@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import tomllib
 from importlib import resources
 from pathlib import Path
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, check_path
 from .schema import Scenario, scenario_from_dict
 
 __all__ = ["Scenario", "builtin_ids", "load_scenario", "scenario_from_dict"]
@@ -45,9 +44,7 @@ def load_scenario(name: str | Path) -> Scenario:
 
 def load_document(name, folder: str, parse, noun: str):
     """Read a built-in TOML document (by id, from ``folder``) or a user file, and parse it."""
-    if not isinstance(name, (str, os.PathLike)):
-        raise ScenarioError(f"{noun} must be a built-in id or a path to a .toml file (got {type(name).__name__} {name!r})")
-    path = Path(name)
+    path = Path(check_path(noun, name, ScenarioError))
     builtins = _builtin_files(folder)
     if path.is_file():
         text, source = _read(path), str(path)
