@@ -143,7 +143,7 @@ def test_an_error_in_one_slice_stops_the_other_threads():
         time.sleep(0.01)  # the other thread takes its next slice meanwhile
 
     with pytest.raises(FloatingPointError, match="slice 3"):
-        _fly_slices(entry, (np.zeros(1000),), 1000, 2)  # 16 slices of 63 rows or fewer
+        _fly_slices(entry, (), (np.zeros(1000),), 1000, 2)  # 16 slices of 63 rows or fewer
     assert 3 <= len(flown) <= 4 and sum(flown) < 1000
 
 
@@ -202,21 +202,22 @@ def test_a_cache_that_answers_with_another_kernel_says_the_fix(tmp_path, monkeyp
     from losca.flight.engine import entry_point
 
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
-    dispatcher = _Dispatcher(lambda signature: ("another law's kernel",))
-    with pytest.raises(LoscaError, match=rf"numba cache {tmp_path} gives another kernel for law 'sided' .*delete that folder"):
-        entry_point(dispatcher, "sided@0123", "sided@0123", 1.0)
+    dispatcher = _Dispatcher(lambda signature: ("another function's kernel",))
+    dispatcher.py_func = run
+    with pytest.raises(LoscaError, match=rf"numba cache {tmp_path} gives another kernel for run .*delete that folder"):
+        entry_point(dispatcher, 1.0, 2)
 
 
 def test_the_entry_point_is_compiled_without_flying(scenario1):
-    from losca.core.dispatch import specialisation
+    from losca.core.dispatch import compiled_entry
     from losca.core.engine import simulate_batch
-    from losca.flight.engine import _kernel_arguments
+    from losca.flight.engine import _kernel_arguments, law_arguments
 
     batch = lower_scenario(scenario1, obstacle_speed=18.0)
-    arguments = _kernel_arguments(batch, record=False)
+    arguments = (*law_arguments(batch.law.key), *_kernel_arguments(batch, record=False))
     summaries = arguments[-3]
     summaries[:] = -7.0
-    entry = specialisation(simulate_batch, batch.law.key, *arguments)
+    entry = compiled_entry(simulate_batch, *arguments)
     assert (summaries == -7.0).all()
     entry(*arguments)
     assert summaries[0, SUMMARY.min_distance] == pytest.approx(run(batch).min_distance, abs=1e-9)
@@ -345,3 +346,71 @@ def test_a_borrowed_view_shares_the_data_and_has_no_meminfo():
     assert shape == owner.shape and strides == owner.strides
     assert written == -1.0 and read == 1.0
     assert owner[:, 0].tolist() == [0.0, -1.0, -1.0, -1.0]
+
+
+@pytest.mark.parametrize(("spec_name", "sensor"), [("straight-line-v1", "ideal"), ("near-miss-v1", "camera-good")])
+def test_the_shared_and_the_specialised_kernel_fly_the_same_bits(spec_name, sensor):
+    """The paper law (memory, parameters) through its step and inlined: every output, both arms, same bits."""
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.flight.sensors import sensor_profile
+    from losca.seeds import generator
+
+    spec = load_campaign_spec(spec_name)
+    draws = draw_encounters(spec, generator(3, 0), 0, 60)
+    for avoidance in (True, False):
+        batch = lower(spec, draws, avoidance=avoidance, sensor=sensor_profile(sensor))
+        shared, specialised = fly(batch, 1, kernel="shared"), fly(batch, 1, kernel="specialised")
+        for name in ("summaries", "finals", "distances"):
+            assert getattr(shared, name).tobytes() == getattr(specialised, name).tobytes(), name
+        if avoidance:
+            assert (shared.summaries[:, SUMMARY.steps_on] > 0).all()
+    one = batch.rows(slice(0, 1))
+    assert fly(one, 1, True, "shared").records.tobytes() == fly(one, 1, True, "specialised").records.tobytes()
+
+
+def test_a_new_law_flies_without_a_kernel_of_its_own(scenario1, monkeypatch):
+    """A law registered now compiles (or loads) its step, not a batch kernel; a law past the specialising
+    threshold flies the kernel specialised to it, with the same bits."""
+    from numba.core import event
+
+    import losca.flight.engine as engine
+    import losca.flight.laws as registry
+    from losca import Law, Param, make_law, register_law
+    from losca.core.dispatch import KERNEL_LAWS
+    from losca.flight.lowering import lower_scenario
+    from tests.plugin_law import abeam_command
+
+    compiled = []
+
+    class Count(event.Listener):
+        def on_start(self, ev):
+            pass
+
+        def on_end(self, ev):
+            compiled.append(getattr(getattr(ev.data["dispatcher"], "py_func", None), "__name__", "?"))
+
+    batch = lower_scenario(scenario1, obstacle_speed=18.0)
+    shared = fly(batch, 1, kernel="shared")  # the shared kernel itself, loaded or compiled
+    law = Law("tests-fresh", abeam_command, params={"k": Param(0.8, 0.01, 10.0, "1/s", "gain"),
+              "offset": Param(1.6, 0.0, 3.1, "rad", "relative bearing to hold")}, memory={"side": 0.0})  # fmt: skip
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    monkeypatch.setitem(KERNEL_LAWS, law.key, None)
+    register_law(law)
+    with event.install_listener("numba:compile", Count()):
+        fresh = fly(batch.with_law(make_law(law.name)), 1)
+    assert "simulate_batch" not in compiled and "simulate_kernel" not in compiled
+    assert fresh.summaries[0, SUMMARY.steps_on] > 0 and fresh.summaries.tobytes() != shared.summaries.tobytes()
+
+    monkeypatch.setitem(engine._FLOWN, (batch.law.key, True), engine.SPECIALISE_AFTER)
+    monkeypatch.delitem(engine._ENTRY_POINTS, (batch.law.key, True), raising=False)
+    specialised = fly(batch, 1)
+    assert (batch.law.key, True) in engine._ENTRY_POINTS
+    assert specialised.summaries.tobytes() == shared.summaries.tobytes()
+
+
+def test_fly_names_the_kernels_it_knows(scenario1):
+    from losca.errors import ParameterError
+    from losca.flight.lowering import lower_scenario
+
+    with pytest.raises(ParameterError, match=r"kernel must be one of auto, shared, specialised \(got 'fast'\)"):
+        fly(lower_scenario(scenario1, obstacle_speed=18.0), kernel="fast")

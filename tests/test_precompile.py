@@ -19,7 +19,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 COMPILE_EVENTS = r"""
 import json
-from numba import types
 from numba.core import event
 
 compiled = []
@@ -29,10 +28,8 @@ class Count(event.Listener):
     def on_start(self, ev):
         pass
 
-    def on_end(self, ev):  # a call with a plain str law key only asks for its literal: no compilation
-        args = ev.data["args"]
-        if not (args and args[0] == types.unicode_type):
-            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+    def on_end(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
 
 
 event.register("numba:compile", Count())
@@ -40,7 +37,9 @@ from losca.precompile import TARGETS
 for flight in TARGETS.values():
     flight()
 import losca.core
-print(json.dumps({"compiled": compiled, "package": str(losca.core.PACKAGE)}))
+from losca.core.dispatch import _STEPS
+compiled += [f"step of {key}" for key, step in _STEPS.items() if not step.cache_hits]  # a law's step compiles with no event
+print(json.dumps({"compiled": compiled, "package": str(losca.core.PACKAGE), "steps": len(_STEPS)}))
 """
 
 
@@ -80,7 +79,7 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
 def test_an_unknown_target_is_one_line_and_compiles_nothing(capsys):
     assert main(["everything"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: unknown target 'everything': choose from --ship, paper"]
+    assert err == ["error: unknown target 'everything': choose from --ship, shared, shared-intruders, paper"]
 
 
 @pytest.mark.slow
@@ -101,4 +100,4 @@ def test_a_fresh_install_of_the_wheel_compiles_nothing_for_its_first_flights(tmp
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
     assert Path(result["package"]).is_relative_to(target)
-    assert result["compiled"] == []
+    assert result["compiled"] == [] and result["steps"] >= 10

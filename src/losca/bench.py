@@ -4,8 +4,11 @@ Encounter-steps are control holds integrated one by one: for the kernel figures,
 stop are off, so every encounter flies its full horizon step by step. The floor (:func:`floor_loop`) is
 the minimal closed-loop step written as one plain loop, timed in the same run on the same encounters:
 the yardstick of the engine's per-core speed (``batch_to_floor_ratio``), with the full-featured step
-(``camera-good`` sensor, switch, law memory) against it too. Kernel figures are the best of
-three runs (the machine's other load only ever slows a run down).
+(``camera-good`` sensor, switch, law memory) against it too. The engine's figures are those of the
+kernel specialised to the law, which a campaign flies once its law has flown
+:data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps; the kernel every law shares (what small
+batches and single runs fly) is timed beside it (``shared_kernel_steps_per_s_1core``). Kernel figures
+are the best of three runs (the machine's other load only ever slows a run down).
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ REPEATS = 3
 SCALING_REPEATS = 5
 """Best of how many for the time exponents: a ratio of two times needs more than one time does."""
 USER_LAW = "bench-user-paper"
+ENGINE = "specialised"
+"""The kernel the engine's figures are flown through (:func:`losca.flight.engine.fly`)."""
 
 
 @njit(cache=True)
@@ -142,10 +147,10 @@ def intruder_scaling(n: int = 200, seed: int = 0) -> dict:
         intruders = full.intruders.copy()
         intruders[:, count - 1 :, :] = np.nan
         batch = replace(full, intruders=intruders)
-        run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1)
+        run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1, ENGINE)
         best = math.inf
         for _ in range(REPEATS):
-            flown, elapsed = _timed(lambda: run_batch(batch, 1))
+            flown, elapsed = _timed(lambda: run_batch(batch, 1, ENGINE))
             best = min(best, elapsed / flown.steps.sum())
         costs.append(best * 1e9)
     slope, intercept = np.polyfit(INTRUDER_COUNTS, costs, 1)
@@ -216,15 +221,15 @@ def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
     campaign = lower(spec, draws, avoidance=True)
-    run_batch(replace(campaign.rows(slice(0, 2)), n_steps=50), 1)
+    run_batch(replace(campaign.rows(slice(0, 2)), n_steps=50), 1, ENGINE)
 
     def ratio(large: Batch, small: Batch) -> float:
         """Best time of ``large`` over best time of ``small``, the two timed in turn (a slow spell of the
         machine then slows both, not one)."""
         t_large, t_small = math.inf, math.inf
         for _ in range(SCALING_REPEATS):
-            t_large = min(t_large, _timed(lambda: run_batch(large, 1))[1])
-            t_small = min(t_small, _timed(lambda: run_batch(small, 1))[1])
+            t_large = min(t_large, _timed(lambda: run_batch(large, 1, ENGINE))[1])
+            t_small = min(t_small, _timed(lambda: run_batch(small, 1, ENGINE))[1])
         return t_large / t_small
 
     encounters = math.log(ratio(campaign, campaign.rows(slice(0, n)))) / math.log(4.0)
@@ -246,27 +251,30 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
     batch = _stepping(lower(spec, draws, avoidance=True))
     user = batch.with_law(_user_law())
     for warm in (batch, user):
-        run_batch(replace(warm.rows(slice(0, 2)), n_steps=50), 1)
+        run_batch(replace(warm.rows(slice(0, 2)), n_steps=50), 1, ENGINE)
+    run_batch(replace(batch.rows(slice(0, 2)), n_steps=50), 1, "shared")
 
     def rows(b: Batch, k: int) -> Batch:
         return b.rows(slice(0, k))
 
     featured = _stepping(lower(spec, draws, avoidance=True, sensor=sensor_profile("camera-good")))
-    run_batch(replace(featured.rows(slice(0, 2)), n_steps=50), 1)
+    run_batch(replace(featured.rows(slice(0, 2)), n_steps=50), 1, ENGINE)
     floor_args = floor_inputs(rows(batch, n_batch))
     floor_loop(*floor_inputs(replace(batch.rows(slice(0, 2)), n_steps=50)))
-    t_one, t_user, t_all, t_floor, t_featured = math.inf, math.inf, math.inf, math.inf, math.inf
+    t_one, t_user, t_all, t_floor, t_featured, t_shared = (math.inf,) * 6
     for _ in range(REPEATS):  # best of REPEATS, the engine, the floor and the variants alternating
-        one, elapsed = _timed(lambda: run_batch(rows(batch, n_batch), 1))
+        one, elapsed = _timed(lambda: run_batch(rows(batch, n_batch), 1, ENGINE))
         t_one = min(t_one, elapsed)
         floor_steps, elapsed = _timed(lambda: floor_loop(*floor_args))
         t_floor = min(t_floor, elapsed)
-        featured_one, elapsed = _timed(lambda: run_batch(rows(featured, n_batch), 1))
+        featured_one, elapsed = _timed(lambda: run_batch(rows(featured, n_batch), 1, ENGINE))
         t_featured = min(t_featured, elapsed)
-        user_one, elapsed = _timed(lambda: run_batch(rows(user, n_batch), 1))
+        user_one, elapsed = _timed(lambda: run_batch(rows(user, n_batch), 1, ENGINE))
         t_user = min(t_user, elapsed)
-        every, elapsed = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads()))
+        every, elapsed = _timed(lambda: run_batch(rows(batch, n_batch * available_threads()), available_threads(), ENGINE))
         t_all = min(t_all, elapsed)
+        shared_one, elapsed = _timed(lambda: run_batch(rows(batch, n_batch), 1, "shared"))
+        t_shared = min(t_shared, elapsed)
     single_rows = min(20, n_batch)
     fly_single(batch, 0)
     singles, t_single = _timed(lambda: [fly_single(batch, j)[1][SUMMARY.holds] for j in range(single_rows)])
@@ -299,6 +307,8 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         "batch_to_floor_ratio": builtin_rate / floor_rate,
         "full_featured_steps_per_s_1core": featured_rate,
         "full_featured_to_floor_ratio": featured_rate / floor_rate,
+        "shared_kernel_steps_per_s_1core": float(shared_one.steps.sum() / t_shared),
+        "shared_kernel_to_floor_ratio": float(shared_one.steps.sum() / t_shared) / floor_rate,
         "user_law_steps_per_s_1core": user_rate,
         "user_law_cost_ratio": builtin_rate / user_rate,
         "single_run_steps_per_s": float(sum(singles) / t_single),

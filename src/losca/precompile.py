@@ -25,23 +25,45 @@ import numpy as np
 __all__ = ["TARGETS", "main"]
 
 
-def _paper() -> None:
-    """The paper law's kernel (``simulate_batch``, no further intruders) and the draws' kernels: what
-    ``losca run``, ``reproduce`` and ``campaign straight-line-v1`` fly (a single run and a batch
-    share one kernel)."""
+def _shared(spec_name: str) -> None:
     from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
-    from .flight.engine import run_batch
+    from .flight.engine import compiled_kernel
+    from .flight.laws import law_names, make_law
+
+    spec = load_campaign_spec(spec_name)
+    batch = lower(spec, draw_encounters(spec, np.random.default_rng(0), 0, 1), avoidance=True)
+    for name in law_names():
+        compiled_kernel(batch.with_law(make_law(name)), specialised=False)
+
+
+def _shared_one() -> None:
+    """The kernel every law shares against one intruder and every built-in law's step: what a first
+    flight of any built-in law flies (``run``, ``reproduce``, ``compare``, a campaign's first shards)."""
     from .flight.sim import simulate
     from .scenarios import load_scenario
 
     simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0)
+    _shared("straight-line-v1")
+
+
+def _shared_several() -> None:
+    """The kernel every law shares against several intruders (``multi-intruder-v1``)."""
+    _shared("multi-intruder-v1")
+
+
+def _paper() -> None:
+    """The paper law's kernel specialised to it (no further intruders), and the draws' kernels: what a
+    large ``campaign straight-line-v1`` flies once it has flown
+    :data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps."""
+    from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from .flight.engine import compiled_kernel
+
     spec = load_campaign_spec("straight-line-v1")
-    draws = draw_encounters(spec, np.random.default_rng(0), 0, 2)
-    run_batch(lower(spec, draws, avoidance=True))
+    compiled_kernel(lower(spec, draw_encounters(spec, np.random.default_rng(0), 0, 2), avoidance=True), specialised=True)
 
 
-TARGETS = {"paper": _paper}
-"""What is compiled ahead: name -> the flight that compiles it."""
+TARGETS = {"shared": _shared_one, "shared-intruders": _shared_several, "paper": _paper}
+"""What is compiled ahead: name -> the function that compiles it."""
 
 
 def _compile_all() -> int:

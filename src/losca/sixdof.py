@@ -44,7 +44,7 @@ from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError
-from .flight.engine import Batch, check_batch, entry_point
+from .flight.engine import Batch, check_batch, entry_point, law_arguments
 from .flight.sim import avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
@@ -371,8 +371,8 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         raise ParameterError("the 6-DOF run flies the obstacle alone (the encounter has further intruders)")
     row = batch.rows(slice(0, 1))
     uav, obstacle, sw, sen = (tuple(getattr(row, g)[0]) for g in ("uav", "obstacle", "switch", "sensor"))
-    params = tuple(row.params[0])
-    memory = tuple(float(v) for v in row.law.law.memory.values())
+    law, _, memory = law_arguments(row.law.key)
+    params = np.ascontiguousarray(row.params[0], dtype=np.float64)
     x0 = row.x0[0]
     dt = float(row.run[0, RUN.dt])
     s = STATE
@@ -399,8 +399,8 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
-        arguments = (row.law.key, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
-        step = step or entry_point(guidance, row.law.key, *arguments)
+        arguments = (law, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
+        step = step or entry_point(guidance, *arguments)
         on, memory, threat, omega_ca = step(*arguments)
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
         rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))

@@ -14,11 +14,11 @@ tuple whose layout is declared once below (or in the module that owns it) and in
 import math
 
 import numpy as np
-from numba import literally, njit
+from numba import njit, types
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from .dispatch import FIRST_ENGAGED, SUM, law_command, law_memory, law_memory_from_row, law_parameters, law_rule
+from .dispatch import FIRST_ENGAGED, SUM, law_command, law_memory, law_memory_from_row, law_memory_to_row, law_parameters
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
 from .laws import attacker_speed, attacker_turn_rate, saturate, track_bearing, tracking_speed, tracking_turn_rate
@@ -230,8 +230,9 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
     """One control step of guidance on the latest bearing (``stamp``: its capture time, -inf: none).
 
     The bearing is valid while at most SWITCH.coast_time old; the switch sees whether a valid (and,
-    with the threat test, near-constant) bearing exists; the law ``law`` (a literal key) takes in the
-    bearing and commands, and its command applies only while the switch is on.
+    with the threat test, near-constant) bearing exists; the law ``law`` (a literal key or its step's
+    address: :mod:`losca.core.dispatch`) takes in the bearing and commands, and its command applies only
+    while the switch is on.
     Returns (switch state, law memory, threat-filter state, omega_ca [rad/s]).
     """
     valid = 1.0 if t - stamp <= sw[SWITCH.coast_time] else 0.0
@@ -247,8 +248,7 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
 
 @njit(cache=True)
 def guidance(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max):
-    """:func:`guidance_step` callable from Python (the 6-DOF loop): forces ``law`` to a literal key."""
-    literally(law)
+    """:func:`guidance_step` callable from Python (the 6-DOF loop: the law's step address, its parameter and memory rows)."""
     return guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
 
 
@@ -383,7 +383,7 @@ def store(row, values):
 
 @overload(store, inline="always")
 def _store(row, values):
-    if len(values) == 0:
+    if isinstance(values, types.BaseTuple) and len(values) == 0:
         return lambda row, values: None
 
     def impl(row, values):
@@ -462,14 +462,13 @@ def _engaged(on, since, t):
 
 
 @njit(cache=True)
-def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal, uses_bearing,
+def further_guidance(law, rule, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal, uses_bearing,
                      z_r, variance, omega_max):  # fmt: skip
     """One control step of the further intruders' sensing and guidance, and the law's intruders rule.
 
     ``on``, ``omega_ca``: the obstacle's instance (switch, command). Returns (omega_ca [rad/s], whether
     any instance is switched on, whether every further instance is off with nothing tracked or in flight)."""
     s = STATE
-    rule = law_rule(law)
     primary[-1] = _engaged(on, primary[-1], t)
     if rule == FIRST_ENGAGED:
         best = primary[-1] if omega_ca != 0.0 else math.inf
@@ -495,7 +494,7 @@ def further_guidance(law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, 
         )  # fmt: skip
         row[FURTHER.on] = on_j
         row[FURTHER.engaged] = _engaged(on_j, row[FURTHER.engaged], t)
-        store(row[_MEMORY:], memory_j)
+        law_memory_to_row(law, row[_MEMORY:], memory_j)
         store(row[_THREAT:_RANK], threat_j)
         if rule == FIRST_ENGAGED:
             score = row[FURTHER.engaged] if omega_j != 0.0 else math.inf
@@ -572,7 +571,7 @@ def _record_row(out, i, t, x, u, switch_on, bearing, stamp):
 
 @njit(cache=True)
 def simulate_kernel(
-    law, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, further_state, queue, n_steps, switch0, seed, record,
+    law, rule, x0, run, uav, obstacle, sw, sen, params, memory, schedule_t, schedule_w, track, further_state, queue, n_steps, switch0, seed, record,
     summary, final, distances,
 ):
     """Fly up to ``n_steps`` control periods from ``x0`` under zero-order hold with the law ``law``.
@@ -609,14 +608,18 @@ def simulate_kernel(
 
     Parameters
     ----------
-    law : str
-        The law's key (a literal: see :mod:`losca.core.dispatch`).
+    law : str or int
+        The law's key (a literal: a kernel specialised to the law) or its step's address (the kernel
+        every law shares): see :mod:`losca.core.dispatch`.
+    rule : int
+        The law's intruders rule (:data:`~losca.core.dispatch.SUM`, ...).
     x0 : ndarray (len(STATE),)
         Initial state (not modified).
     run, uav, obstacle, sw, sen : tuple
         Row groups, layouts :data:`RUN`, :data:`UAV`, :data:`OBSTACLE`, :data:`SWITCH`, :data:`SENSOR`.
-    params, memory : tuple
-        The law's parameters and initial memory.
+    params, memory : tuple or ndarray
+        The law's parameters and initial memory: tuples where ``law`` is a key, rows where it is an
+        address (the memory row is then updated).
     schedule_t, schedule_w : ndarray (M,)
         A turn schedule's times [s] and rates [rad/s] (NaN padded).
     track : ndarray (K, 3)
@@ -691,6 +694,7 @@ def simulate_kernel(
     # The inputs and scratch the loop touches, as views without a reference count (core.views).
     queue_t, queue_b, queue_s = borrowed(queue[0]), borrowed(queue[1]), borrowed(queue[2])
     schedule_t, schedule_w, track = borrowed(schedule_t), borrowed(schedule_w), borrowed(track)
+    params, memory = borrowed(params), borrowed(memory)
     extra = 0
     if further_state is not None:
         further, rngs, queues, primary = further_state
@@ -715,7 +719,7 @@ def simulate_kernel(
         if further_state is not None:
             if extra > 0:
                 omega_ca, any_on, quiet = further_guidance(
-                    law, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal,
+                    law, rule, t, dt, x, v_r, on, omega_ca, bearing, stamp, further, rngs, queues, primary, params, sw, sen, ideal,
                     uses_bearing, z_r, variance, omega_max,
                 )  # fmt: skip
         u = (v_r, omega_tr, omega_ca, saturate(omega_tr + omega_ca, -omega_max, omega_max), v_o, omega_o)
@@ -858,17 +862,19 @@ _N_RUN, _N_UAV, _N_OBSTACLE, _N_SWITCH, _N_SENSOR = len(RUN), len(UAV), len(OBST
 
 
 @njit(cache=True, inline="always")
-def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
-             records, summaries, finals, distances):  # fmt: skip
+def _fly_row(law, rule, memory0, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0,
+             seeds, records, summaries, finals, distances):  # fmt: skip
     """Row ``j`` of a batch through :func:`simulate_kernel` (arguments as :func:`simulate_batch`'s), with the
-    scratch it borrows: the latency queue and the further intruders' state, owned here for the call."""
+    scratch it borrows: the latency queue, the further intruders' state and (through a law's step) the
+    law's memory row, owned here for the call."""
     run_j, uav_j, obstacle_j = to_fixed_tuple(run[j], _N_RUN), to_fixed_tuple(uav[j], _N_UAV), to_fixed_tuple(obstacle[j], _N_OBSTACLE)
     sw_j, sen_j, params_j = to_fixed_tuple(sw[j], _N_SWITCH), to_fixed_tuple(sen[j], _N_SENSOR), law_parameters(law, params[j])
+    memory = law_memory(law, memory0)
     depth = queue_depth(sen_j, run_j[RUN.dt])
     queue = np.empty((3, depth))
     if intruders is None:
         simulate_kernel(
-            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, queue,
+            law, rule, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, queue,
             n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
         )  # fmt: skip
     else:
@@ -878,30 +884,31 @@ def _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t
         distances[j, count + 1 :] = np.nan
         further_state = further_start(intruders[j, :count], x0[j, STATE.x_r], x0[j, STATE.y_r], seeds[j], switch0[j], memory, depth)
         simulate_kernel(
-            law, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], further_state,
-            queue, n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
+            law, rule, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
+            further_state, queue, n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
         )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
 def simulate_batch(
-    law, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records, summaries, finals,
-    distances,
+    law, rule, memory, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds, records,
+    summaries, finals, distances,
 ):
     """Fly every row with :func:`simulate_kernel`, in this thread and without the GIL: the one entry point.
 
-    Every group argument is a 2-D array with one row per encounter (layouts as in
-    :func:`simulate_kernel`; ``params`` in the law's declaration order). ``schedule_t`` /
-    ``schedule_w`` are (N, M) arrays; a row's schedule is its entries up to the first NaN time.
-    ``track`` is (N, K, 3): tracked obstacles' samples (K = 0 when no row is tracked).
-    ``intruders`` is (N, J, len(INTRUDER)): further intruders, a row's up to the first NaN ``x``, or None
-    for none (a kernel compiled without their code). ``records`` is (N, n_steps + 1, len(RECORD)) to
-    record, (N, 0, len(RECORD)) not to. ``distances`` (N, 1 + J) receives the minimum distance to each
-    intruder (NaN past a row's count). Rows are independent: ``losca.flight.engine.fly`` runs slices
-    of one batch on several threads, and a single run is a one-row batch.
+    ``law`` is the law's key, compiled as a literal (a kernel specialised to the law, its command
+    inlined), or the address of the law's step (one kernel for every law); ``rule`` its intruders rule
+    and ``memory`` its initial memory row (:func:`losca.flight.engine.law_arguments`). Every group
+    argument is a 2-D array with one row per encounter (layouts as in :func:`simulate_kernel`;
+    ``params`` in the law's declaration order). ``schedule_t`` / ``schedule_w`` are (N, M) arrays; a
+    row's schedule is its entries up to the first NaN time. ``track`` is (N, K, 3): tracked obstacles'
+    samples (K = 0 when no row is tracked). ``intruders`` is (N, J, len(INTRUDER)): further intruders, a
+    row's up to the first NaN ``x``, or None for none (a kernel compiled without their code).
+    ``records`` is (N, n_steps + 1, len(RECORD)) to record, (N, 0, len(RECORD)) not to. ``distances``
+    (N, 1 + J) receives the minimum distance to each intruder (NaN past a row's count). Rows are
+    independent: ``losca.flight.engine.fly`` runs slices of one batch on several threads, and a single
+    run is a one-row batch.
     """
-    literally(law)
-    memory = law_memory(law)
     for j in range(x0.shape[0]):
-        _fly_row(law, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0, seeds,
-                 records, summaries, finals, distances)  # fmt: skip
+        _fly_row(law, rule, memory, j, x0, run, uav, obstacle, sw, sen, params, schedule_t, schedule_w, track, intruders, n_steps, switch0,
+                 seeds, records, summaries, finals, distances)  # fmt: skip

@@ -21,8 +21,10 @@ from numba.np.arrayobj import make_array, populate_array
 
 @intrinsic
 def borrowed(typingctx, array):
-    """A view of ``array`` (same type, data, shape and strides) without a meminfo."""
+    """A view of ``array`` (same type, data, shape and strides) without a meminfo; a tuple or a scalar as it is."""
     if not isinstance(array, types.Array):
+        if isinstance(array, (types.BaseTuple, types.Number)):
+            return array(array), lambda context, builder, signature, args: args[0]
         return None
 
     def codegen(context, builder, signature, args):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
-from ..core.dispatch import KernelCacheError, specialisation
+from ..core.dispatch import KERNEL_LAWS, KernelCacheError, compiled_entry, law_address
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
 from ..core.switching import SWITCH
@@ -25,7 +25,23 @@ __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_ba
 
 
 _ENTRY_POINTS: dict = {}
-"""The compiled batch kernel by (law key, no further intruders): every other argument's type is fixed by :func:`fly`."""
+"""The compiled batch kernels by (law key, or None for the kernel shared by every law; whether it flies
+without further intruders): every other argument's type is fixed by :func:`fly`."""
+
+SPECIALISE_AFTER = 3 * 10**8
+"""A law flies through the kernel that every law shares (its step called through a pointer) until its
+batches in this process reach this many encounter-steps (rows x control periods, against one intruder
+or several); from then on through a kernel specialised to it, its command inlined: 12-15 ns less per
+step, 5-8 s to compile once per law (then loaded from numba's cache). The encounter-steps bound the
+holds flown (coasting and the early stop skip many), so by the threshold the shared kernel has cost
+about as much extra as half a compilation. Both kernels give the same bits (docs/performance.md, "One
+kernel for every law")."""
+
+KERNELS = ("auto", "shared", "specialised")
+"""What :func:`fly` may fly a batch through."""
+
+_FLOWN: dict = {}
+"""Encounter-steps flown in this process by (law key, without further intruders)."""
 
 CHUNKS_PER_THREAD = 8
 """A batch is cut into about this many slices per thread, taken by whichever thread is free."""
@@ -130,7 +146,7 @@ class Flown:
         return {name: self.records[j, : steps + 1, k].copy() for k, name in enumerate(RECORD_COLUMNS)}
 
 
-def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown:
+def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: str = "auto") -> Flown:
     """Fly every encounter of ``batch`` in parallel (``threads`` threads; default all).
 
     Parameters
@@ -141,6 +157,10 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         Threads, 1 to :func:`available_threads`.
     record : bool
         Record every encounter's time series at the control rate (memory: N (n_steps + 1) 22 floats).
+    kernel : {"auto", "shared", "specialised"}
+        The compiled kernel to fly: the one every law shares, one specialised to the batch's law, or
+        (auto) the shared one until the law has flown :data:`SPECIALISE_AFTER` encounter-steps in this
+        process. The bits are the same.
 
     Returns
     -------
@@ -148,6 +168,8 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
         Summaries (layout :data:`~losca.core.engine.SUMMARY`), final states and records.
     """
     check_batch(batch)
+    if kernel not in KERNELS:
+        raise ParameterError(f"kernel must be one of {', '.join(KERNELS)} (got {kernel!r})")
     threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
@@ -156,21 +178,42 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False) -> Flown
             f"recording {n} run(s) of {batch.n_steps} control periods needs {need:.3g} GiB (limit {RECORD_MEMORY_LIMIT / 2**30:g} GiB);"
             " shorten simulation.horizon or lower simulation.control_rate"
         )
+    which = (batch.law.key, batch.intruders is None)
+    _FLOWN[which] = _FLOWN.get(which, 0) + n * batch.n_steps
     arguments = _kernel_arguments(batch, record)
-    kernel = (batch.law.key, batch.intruders is None)
-    if kernel not in _ENTRY_POINTS:
-        _ENTRY_POINTS[kernel] = entry_point(simulate_batch, batch.law.key, *arguments)
-    _fly_slices(_ENTRY_POINTS[kernel], arguments, n, threads)
+    specialised = kernel == "specialised" or (kernel == "auto" and _FLOWN[which] >= SPECIALISE_AFTER)
+    entry, law = compiled_kernel(batch, specialised, arguments)
+    _fly_slices(entry, law, arguments, n, threads)
     *_, records, summaries, finals, distances = arguments
     return Flown(summaries, finals, records if record else None, distances)
 
 
-def entry_point(dispatcher, key: str, *arguments):
-    """:func:`~losca.core.dispatch.specialisation`, a damaged numba cache reported as a :class:`~losca.errors.LoscaError`."""
+def entry_point(dispatcher, *arguments, literal_first: bool = False):
+    """:func:`~losca.core.dispatch.compiled_entry`, a damaged numba cache reported as a :class:`~losca.errors.LoscaError`."""
     try:
-        return specialisation(dispatcher, key, *arguments)
+        return compiled_entry(dispatcher, *arguments, literal_first=literal_first)
     except KernelCacheError as exc:
         raise LoscaError(str(exc)) from None
+
+
+def law_arguments(key: str, specialised: bool = False) -> tuple:
+    """The kernels' first three arguments for the law ``key``: the address of its step (compiled or loaded
+    at the first call in a process), or with ``specialised`` the key itself (for a kernel specialised to
+    the law); its intruders rule; its initial memory row."""
+    law = KERNEL_LAWS[key]
+    return key if specialised else law_address(key), law.rule, np.array(law.memory, dtype=np.float64)
+
+
+def compiled_kernel(batch: Batch, specialised: bool, arguments: tuple | None = None) -> tuple:
+    """The compiled batch kernel for ``batch`` (shared by every law, or ``specialised`` to its law),
+    compiled or loaded from numba's cache if need be, without flying, and the law's arguments for it
+    (:func:`law_arguments`); ``arguments``: :func:`_kernel_arguments` of the batch, when at hand."""
+    law = law_arguments(batch.law.key, specialised)
+    which = (batch.law.key if specialised else None, batch.intruders is None)
+    if which not in _ENTRY_POINTS:
+        arguments = _kernel_arguments(batch.rows(slice(0, 1)), False) if arguments is None else arguments
+        _ENTRY_POINTS[which] = entry_point(simulate_batch, *law, *arguments, literal_first=specialised)
+    return _ENTRY_POINTS[which], law
 
 
 def check_batch(batch) -> None:
@@ -195,11 +238,11 @@ def check_batch(batch) -> None:
 
 
 def _kernel_arguments(batch: Batch, record: bool) -> tuple:
-    """:func:`~losca.core.engine.simulate_batch`'s arguments for ``batch``, its outputs allocated (not filled)."""
+    """:func:`~losca.core.engine.simulate_batch`'s arguments for ``batch`` after the law's three
+    (:func:`law_arguments`): one row per encounter, its outputs allocated (not filled)."""
     n = len(batch)
     intruders = None if batch.intruders is None else np.ascontiguousarray(batch.intruders, dtype=np.float64).reshape(n, -1, len(INTRUDER))
     return (
-        batch.law.key,
         *(np.ascontiguousarray(getattr(batch, name), dtype=np.float64) for name in ("x0", "run", "uav", "obstacle", "switch", "sensor")),
         np.ascontiguousarray(batch.params, dtype=np.float64).reshape(n, -1),
         np.ascontiguousarray(batch.schedule_t, dtype=np.float64).reshape(n, -1),
@@ -216,12 +259,12 @@ def _kernel_arguments(batch: Batch, record: bool) -> tuple:
     )
 
 
-def _fly_slices(entry, arguments: tuple, n: int, threads: int) -> None:
-    """Fly rows [0, n) of ``arguments`` on ``threads`` threads, each taking the next free slice (the
+def _fly_slices(entry, law: tuple, arguments: tuple, n: int, threads: int) -> None:
+    """Fly rows [0, n) of ``arguments`` with the law's arguments ``law`` on ``threads`` threads, each taking the next free slice (the
     kernel releases the GIL; rows are independent, so the bits do not depend on who flies which).
     An error or Ctrl-C stops every thread after the slice it is flying."""
     if threads == 1 or n == 1:
-        entry(*arguments)
+        entry(*law, *arguments)
         return
     size = max(1, min(MAX_CHUNK, math.ceil(n / (threads * CHUNKS_PER_THREAD))))
     starts = iter(range(0, n, size))
@@ -233,7 +276,7 @@ def _fly_slices(entry, arguments: tuple, n: int, threads: int) -> None:
                 if stop.is_set():
                     return
                 rows = slice(start, min(start + size, n))
-                entry(*(a[rows] if isinstance(a, np.ndarray) else a for a in arguments))
+                entry(*law, *(a[rows] if isinstance(a, np.ndarray) else a for a in arguments))
         except BaseException:
             stop.set()
             raise
@@ -299,7 +342,7 @@ class BatchSummary:
     first_nmac_intruder: np.ndarray
 
 
-def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
+def run_batch(batch: Batch, threads: int | None = None, kernel: str = "auto") -> BatchSummary:
     """Fly ``batch`` (see :func:`fly`) and return its per-encounter results by name.
 
     Parameters
@@ -308,12 +351,14 @@ def run_batch(batch: Batch, threads: int | None = None) -> BatchSummary:
         Lowered encounters.
     threads : int, optional
         Threads (default all).
+    kernel : {"auto", "shared", "specialised"}
+        The compiled kernel (:func:`fly`).
 
     Returns
     -------
     BatchSummary
     """
-    flown = fly(batch, threads)
+    flown = fly(batch, threads, kernel=kernel)
     s = flown.summaries
     dt = batch.dt
     steps = s[:, SUMMARY.steps]
