@@ -39,3 +39,18 @@ PAPER_AGAIN = Law(
     params={"k": Param(1.1, 1e-6, 100.0, "1/s", "gain"), "tau": Param(0.5, 0.0, 60.0, "s", "rate filter")},
     memory={"side": 0.0, "engaged": 0.0, "stamp": float("-inf"), "bearing": 0.0, "rate": 0.0, "count": 0.0},
 )  # fmt: skip
+
+
+@njit(cache=True)
+def raising_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """A law with a bug: it raises once it is switched on past ``t_fail``."""
+    (t_fail,) = params
+    if active != 0.0 and t > t_fail:
+        raise ValueError("tests-raising: switched on past t_fail")
+    return 0.0, memory
+
+
+RAISING = Law(
+    "tests-raising", raising_command, description="raises once switched on past t_fail",
+    params={"t_fail": Param(40.0, 0.0, 1e4, "s", "when it starts raising")},
+)  # fmt: skip

@@ -13,12 +13,12 @@ from numba import njit
 
 import losca
 from losca import Law, Param, ScenarioError, load_scenario, make_law, register_law, simulate
-from losca.core.engine import RECORD_COLUMNS
+from losca.core.engine import RECORD_COLUMNS, SUMMARY
 from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
-from tests.plugin_law import ABEAM, PAPER_AGAIN
+from tests.plugin_law import ABEAM, PAPER_AGAIN, RAISING
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -128,6 +128,29 @@ def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
         runs[name] = (tmp_path / name / "timeseries.csv").read_bytes()
     assert runs["flags"] == runs["file"]
     assert json.loads((tmp_path / "flags" / "summary.json").read_text())["law"] == "biased:beta=0.5"
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1, monkeypatch, capfd, threads):
+    """A law's step is a C callable and cannot pass an exception on: the shared kernel stops, and the batch
+    flies again through the law's own kernel, so the law's exception comes out as it does there, and
+    nothing is printed on the way."""
+    import losca.flight.laws as registry
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    register_law(RAISING)
+    failing = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-raising")
+    batch = failing.rows(np.zeros(3, dtype=int))
+    for kernel in ("shared", "specialised"):
+        with pytest.raises(ValueError, match="^tests-raising: switched on past t_fail$"):
+            fly(batch, threads, kernel=kernel)
+    late = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-raising:t_fail=1e4"), threads, kernel="shared")
+    unavoided = fly(lower_scenario(scenario1, obstacle_speed=18.0, avoidance=False), threads)
+    assert late.summaries[0, SUMMARY.steps_on] > 0  # switched on, never failing: a zero command, the nominal path (stepped, not coasted)
+    assert late.distances[0] == pytest.approx(unavoided.distances[0], rel=1e-12)
+    assert capfd.readouterr().err == ""
 
 
 def test_envelope_flies_any_law_and_sensor():

@@ -59,7 +59,9 @@ _F = types.float64
 _ROW = types.CPointer(types.float64)
 STEP_SIGNATURE = _F(_F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _F, _ROW, _ROW)
 """A law's step: (t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active,
-omega_max, parameter row, memory row) -> omega_ca [rad/s]."""
+omega_max, parameter row, memory row) -> omega_ca [rad/s]. The memory row ends with the step's status:
+0, or 1 once the law's command has raised (a C callable cannot raise; the kernel then raises
+:class:`LawStepError`)."""
 
 
 def _resolve(key) -> KernelLaw | None:
@@ -100,6 +102,8 @@ def _law_command(law, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, st
 
         def through_step(law, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
             omega_ca = _call_step(law, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory)
+            if memory[memory.shape[0] - 1] != 0.0:
+                raise LawStepError("the law's command raised an exception in its step")
             return omega_ca, memory
 
         return through_step
@@ -177,11 +181,15 @@ def _compile_step(key: str):
 
     @cfunc(STEP_SIGNATURE, cache=True)
     def step(t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max, params, memory):
-        row = carray(memory, (m,))
-        omega_ca, new = law_command(
-            key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max,
-            law_parameters(key, carray(params, (n,))), law_memory_from_row(key, row),
-        )  # fmt: skip
+        row = carray(memory, (m + 1,))
+        try:
+            omega_ca, new = law_command(
+                key, t, x_r, y_r, psi_r, x_o, y_o, psi_o, v_r, v_o, bearing, stamp, valid, active, omega_max,
+                law_parameters(key, carray(params, (n,))), law_memory_from_row(key, row),
+            )  # fmt: skip
+        except Exception:
+            row[m] = 1.0
+            return 0.0
         law_memory_to_row(key, row, new)
         return omega_ca
 
@@ -239,6 +247,12 @@ def compiled_entry(dispatcher, *args, literal_first: bool = False):
             "(most likely saved there by two processes at once); delete that folder: it is rebuilt at the next run"
         )
     return compiled.entry_point
+
+
+class LawStepError(RuntimeError):
+    """A law's command raised inside its compiled step (:data:`STEP_SIGNATURE`), which cannot pass the
+    exception on: ``losca.flight.engine.fly`` flies the batch again through the kernel specialised to
+    the law, which raises the law's own exception."""
 
 
 class KernelCacheError(RuntimeError):

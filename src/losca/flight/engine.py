@@ -10,11 +10,12 @@ import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from typing import NoReturn
 
 import numba
 import numpy as np
 
-from ..core.dispatch import KERNEL_LAWS, KernelCacheError, compiled_entry, law_address
+from ..core.dispatch import KERNEL_LAWS, KernelCacheError, LawStepError, compiled_entry, law_address
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
 from ..core.switching import SWITCH
@@ -183,9 +184,24 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
     arguments = _kernel_arguments(batch, record)
     specialised = kernel == "specialised" or (kernel == "auto" and _FLOWN[which] >= SPECIALISE_AFTER)
     entry, law = compiled_kernel(batch, specialised, arguments)
-    _fly_slices(entry, law, arguments, n, threads)
+    try:
+        _fly_slices(entry, law, arguments, n, threads)
+        step_raised = False
+    except LawStepError:
+        step_raised = True
+    if step_raised:
+        _raise_from_the_law(batch, record, threads)
     *_, records, summaries, finals, distances = arguments
     return Flown(summaries, finals, records if record else None, distances)
+
+
+def _raise_from_the_law(batch: Batch, record: bool, threads: int) -> NoReturn:
+    """Fly ``batch`` through the kernel specialised to its law, whose step raised in the shared kernel:
+    the law's command is inlined there, so its own exception comes out, as a specialised flight's would."""
+    arguments = _kernel_arguments(batch, record)
+    entry, law = compiled_kernel(batch, True, arguments)
+    _fly_slices(entry, law, arguments, len(batch), threads)
+    raise LoscaError(f"law {batch.law.label!r}: its command raised in the shared kernel, but not inlined in its own kernel")
 
 
 def entry_point(dispatcher, *arguments, literal_first: bool = False):
@@ -199,9 +215,12 @@ def entry_point(dispatcher, *arguments, literal_first: bool = False):
 def law_arguments(key: str, specialised: bool = False) -> tuple:
     """The kernels' first three arguments for the law ``key``: the address of its step (compiled or loaded
     at the first call in a process), or with ``specialised`` the key itself (for a kernel specialised to
-    the law); its intruders rule; its initial memory row."""
+    the law); its intruders rule; its initial memory row (for a step, the step's status after it:
+    :data:`~losca.core.dispatch.STEP_SIGNATURE`)."""
     law = KERNEL_LAWS[key]
-    return key if specialised else law_address(key), law.rule, np.array(law.memory, dtype=np.float64)
+    if specialised:
+        return key, law.rule, np.array(law.memory, dtype=np.float64)
+    return law_address(key), law.rule, np.array((*law.memory, 0.0))
 
 
 def compiled_kernel(batch: Batch, specialised: bool, arguments: tuple | None = None) -> tuple:
