@@ -1,5 +1,7 @@
 """Laws written the way a user writes them, outside the package (see docs/laws.md)."""
 
+import math
+
 from numba import njit
 
 from losca import Law, Param
@@ -54,3 +56,12 @@ RAISING = Law(
     "tests-raising", raising_command, description="raises once switched on past t_fail",
     params={"t_fail": Param(40.0, 0.0, 1e4, "s", "when it starts raising")},
 )  # fmt: skip
+
+
+@njit(cache=True)
+def nan_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """A law with a bug: NaN once switched on (0 before, when the kernels discard its command anyway)."""
+    return math.nan if active != 0.0 else 0.0, memory
+
+
+NAN_WHEN_ON = Law("tests-nan", nan_command, description="NaN once switched on")

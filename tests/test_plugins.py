@@ -18,7 +18,7 @@ from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, s
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
-from tests.plugin_law import ABEAM, PAPER_AGAIN, RAISING
+from tests.plugin_law import ABEAM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -151,6 +151,33 @@ def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1
     assert late.summaries[0, SUMMARY.steps_on] > 0  # switched on, never failing: a zero command, the nominal path (stepped, not coasted)
     assert late.distances[0] == pytest.approx(unavoided.distances[0], rel=1e-12)
     assert capfd.readouterr().err == ""
+
+
+def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, capsys):
+    """A NaN command while switched on would make the state NaN, and every distance after it compares false,
+    so the minimum distance would stay at its last finite value: both kernels, against one intruder and
+    several, refuse it instead, and the CLI says so in one line and writes nothing."""
+    import losca.flight.laws as registry
+    from losca.cli import main
+    from losca.evaluation.encounters import draw_encounters, lower
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+    from losca.seeds import generator
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    register_law(NAN_WHEN_ON)
+    refused = r"^law 'tests-nan' commanded a turn rate of NaN while switched on; its command must return a number \[rad/s\]$"
+    batch = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-nan")
+    for kernel in ("shared", "specialised"):
+        with pytest.raises(losca.LoscaError, match=refused):
+            fly(batch, 1, kernel=kernel)
+    spec = load_campaign_spec("multi-intruder-v1")
+    several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 4), avoidance=True).with_law(make_law("tests-nan"))
+    with pytest.raises(losca.LoscaError, match=refused):
+        fly(several, 2, kernel="shared")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "paper-scenario-1-v1", "--law", "tests-nan", "--out", "nan"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
 
 
 def test_envelope_flies_any_law_and_sensor():

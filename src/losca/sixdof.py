@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import defaults as D
-from .core.dispatch import LawStepError
+from .core.dispatch import CommandNaNError, LawStepError
 from .core.engine import (
     OBSTACLE,
     OBSTACLE_TURN_SCHEDULE,
@@ -409,6 +409,8 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
                 f"law {row.law.label!r}: its command raised an exception at t = {t:g} s of the 6-DOF run"
                 " (its compiled step cannot pass the exception on: call the command with that step's inputs to see it)"
             ) from None
+        except CommandNaNError:
+            raise LoscaError(f"law {row.law.label!r} commanded a turn rate of NaN at t = {t:g} s of the 6-DOF run") from None
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
         rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))
         if i == row.n_steps:

@@ -255,5 +255,10 @@ class LawStepError(RuntimeError):
     the law, which raises the law's own exception."""
 
 
+class CommandNaNError(RuntimeError):
+    """A law commanded a turn rate of NaN while switched on (the kernels raise it; ``losca.flight.engine.fly``
+    answers it with a :class:`~losca.errors.LoscaError` naming the law)."""
+
+
 class KernelCacheError(RuntimeError):
     """numba's cache answered a kernel with another function's code (see :func:`losca.core.cache_lock`)."""

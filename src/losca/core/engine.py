@@ -18,7 +18,7 @@ from numba import njit, types
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from .dispatch import FIRST_ENGAGED, SUM, law_command, law_memory, law_memory_from_row, law_memory_to_row, law_parameters
+from .dispatch import FIRST_ENGAGED, SUM, CommandNaNError, law_command, law_memory, law_memory_from_row, law_memory_to_row, law_parameters
 from .geometry import cross_track, distance, eta_angle, los_angle, wrap_angle
 from .kinematics import propagate_arc_dir
 from .laws import attacker_speed, attacker_turn_rate, saturate, track_bearing, tracking_speed, tracking_turn_rate
@@ -232,7 +232,7 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
     The bearing is valid while at most SWITCH.coast_time old; the switch sees whether a valid (and,
     with the threat test, near-constant) bearing exists; the law ``law`` (a literal key or its step's
     address: :mod:`losca.core.dispatch`) takes in the bearing and commands, and its command applies only
-    while the switch is on.
+    while the switch is on (a NaN there raises :class:`~losca.core.dispatch.CommandNaNError`).
     Returns (switch state, law memory, threat-filter state, omega_ca [rad/s]).
     """
     valid = 1.0 if t - stamp <= sw[SWITCH.coast_time] else 0.0
@@ -243,7 +243,11 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
         law, t, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], x[s.psi_o], v_r, v_o,
         bearing, stamp, valid, on, omega_max, params, memory,
     )  # fmt: skip
-    return on, memory, threat, omega_ca if on != 0.0 else 0.0
+    if on == 0.0:
+        return on, memory, threat, 0.0
+    if omega_ca != omega_ca:
+        raise CommandNaNError("the law commanded a turn rate of NaN")
+    return on, memory, threat, omega_ca
 
 
 @njit(cache=True)

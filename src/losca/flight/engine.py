@@ -15,7 +15,7 @@ from typing import NoReturn
 import numba
 import numpy as np
 
-from ..core.dispatch import KERNEL_LAWS, KernelCacheError, LawStepError, compiled_entry, law_address
+from ..core.dispatch import KERNEL_LAWS, CommandNaNError, KernelCacheError, LawStepError, compiled_entry, law_address
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
 from ..core.switching import SWITCH
@@ -189,6 +189,10 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
         step_raised = False
     except LawStepError:
         step_raised = True
+    except CommandNaNError:
+        raise LoscaError(
+            f"law {batch.law.label!r} commanded a turn rate of NaN while switched on; its command must return a number [rad/s]"
+        ) from None
     if step_raised:
         _raise_from_the_law(batch, record, threads)
     *_, records, summaries, finals, distances = arguments
