@@ -180,6 +180,49 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
 
 
+@njit
+def _memory_too_long(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    return 0.0, (1.0, 2.0)
+
+
+@njit
+def _two_params_unpacked(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    a, b = params
+    return a * b, memory
+
+
+@njit
+def _no_memory_returned(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    return 0.0
+
+
+BROKEN_LAWS = [
+    (_memory_too_long, {"memory": {"side": 0.0}}, r"its command must return a memory of 1 float \(side\) \(got \(1\.0, 2\.0\)\)$"),
+    (_two_params_unpacked, {"params": {"k": Param(1.0, 0.0, 2.0, "1/s", "gain")}},
+     r"numba cannot compile its command for the kernels' arguments: .*wrong tuple length for params.*expected 2, got 1.* \(.*test_plugins\.py, line \d+\)$"),
+    (_no_memory_returned, {}, r"its command must return \(omega_ca, memory\) \(got 0\.0\)$"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("command", "declaration", "reason"), BROKEN_LAWS, ids=["memory-length", "params-length", "no-memory"])
+def test_a_law_that_breaks_the_interface_is_named_with_the_reason(scenario1, monkeypatch, tmp_path, capsys, command, declaration, reason):
+    """A command numba cannot compile into the kernels, or one that returns the wrong shape, is answered
+    with one line that names the law, the reason and the place (the CLI: that line, exit 2, nothing written)."""
+    import losca.flight.laws as registry
+    from losca.cli import main
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    register_law(Law("tests-broken", command, **declaration))
+    for kernel in ("shared", "specialised"):
+        with pytest.raises(losca.LoscaError, match="^law 'tests-broken': " + reason):
+            fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-broken"), 1, kernel=kernel)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "paper-scenario-1-v1", "--law", "tests-broken", "--out", "broken"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "broken").exists()
+
+
 def test_envelope_flies_any_law_and_sensor():
     from losca.flight.sensors import sensor_profile
     from losca.theory.envelope import empirical_worst_case

@@ -45,7 +45,7 @@ from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError
-from .flight.engine import Batch, check_batch, entry_point, law_arguments
+from .flight.engine import Batch, check_batch, entry_point, law_arguments, law_compiles
 from .flight.sim import avoidance_intervals
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
@@ -372,7 +372,8 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         raise ParameterError("the 6-DOF run flies the obstacle alone (the encounter has further intruders)")
     row = batch.rows(slice(0, 1))
     uav, obstacle, sw, sen = (tuple(getattr(row, g)[0]) for g in ("uav", "obstacle", "switch", "sensor"))
-    law, _, memory = law_arguments(row.law.key)
+    with law_compiles(row.law.law):
+        law, _, memory = law_arguments(row.law.key)
     params = np.ascontiguousarray(row.params[0], dtype=np.float64)
     x0 = row.x0[0]
     dt = float(row.run[0, RUN.dt])
@@ -401,7 +402,9 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
         arguments = (law, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
-        step = step or entry_point(guidance, *arguments)
+        if step is None:
+            with law_compiles(row.law.law):
+                step = entry_point(guidance, *arguments)
         try:
             on, memory, threat, omega_ca = step(*arguments)
         except LawStepError:

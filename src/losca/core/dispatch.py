@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from llvmlite import ir
 from numba import carray, cfunc, typeof, types
 from numba.core import config
+from numba.core.errors import TypingError
 from numba.extending import intrinsic, overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
@@ -163,10 +164,15 @@ def _law_memory_from_row(law, row):
 
 @overload(law_memory_to_row, inline="always")
 def _law_memory_to_row(law, row, memory):
-    if isinstance(law, types.Integer) or (_literal(law) and len(memory) == 0):
+    if isinstance(law, types.Integer):
         return lambda law, row, memory: None
     if not _literal(law):
         return None
+    declared = len(_resolve(law).memory)
+    if not isinstance(memory, types.BaseTuple) or len(memory) != declared:
+        raise TypingError(f"the law's command returns a memory of type {memory}; it declares {declared} float(s)")
+    if declared == 0:
+        return lambda law, row, memory: None
 
     def store(law, row, memory):
         for k in range(len(memory)):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import NoReturn
 
@@ -20,7 +21,7 @@ from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COL
 from ..core.sensors import SENSOR
 from ..core.switching import SWITCH
 from ..errors import LoscaError, ParameterError, check_integer
-from .laws import LawChoice
+from .laws import Law, LawChoice, contract_problem
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
 
@@ -231,12 +232,27 @@ def compiled_kernel(batch: Batch, specialised: bool, arguments: tuple | None = N
     """The compiled batch kernel for ``batch`` (shared by every law, or ``specialised`` to its law),
     compiled or loaded from numba's cache if need be, without flying, and the law's arguments for it
     (:func:`law_arguments`); ``arguments``: :func:`_kernel_arguments` of the batch, when at hand."""
-    law = law_arguments(batch.law.key, specialised)
-    which = (batch.law.key if specialised else None, batch.intruders is None)
-    if which not in _ENTRY_POINTS:
-        arguments = _kernel_arguments(batch.rows(slice(0, 1)), False) if arguments is None else arguments
-        _ENTRY_POINTS[which] = entry_point(simulate_batch, *law, *arguments, literal_first=specialised)
+    with law_compiles(batch.law.law):
+        law = law_arguments(batch.law.key, specialised)
+        which = (batch.law.key if specialised else None, batch.intruders is None)
+        if which not in _ENTRY_POINTS:
+            arguments = _kernel_arguments(batch.rows(slice(0, 1)), False) if arguments is None else arguments
+            _ENTRY_POINTS[which] = entry_point(simulate_batch, *law, *arguments, literal_first=specialised)
     return _ENTRY_POINTS[which], law
+
+
+@contextmanager
+def law_compiles(law: Law):
+    """Compile what flies ``law`` (its step, a kernel): where numba cannot type it and the law's command
+    breaks the law interface (:func:`~losca.flight.laws.contract_problem`), a :class:`LoscaError` that
+    names the law and the reason; any other typing error is numba's own, raised as it is."""
+    try:
+        yield
+    except numba.core.errors.TypingError:
+        problem = contract_problem(law)
+        if problem is None:
+            raise
+        raise LoscaError(f"law {law.name!r}: {problem}") from None
 
 
 def check_batch(batch) -> None:

@@ -189,6 +189,53 @@ def _check(law: Law) -> None:
             raise ScenarioError(f"law {law.name}.{name}: default must be one of its choices {spec.choices}")
 
 
+_SAMPLE_INPUTS = {
+    LOS: (0.0, 0.0, 20.0, 0.5, 0.0, 1.0, 1.0),
+    FULL_INFO: (0.0, 0.0, 20.0, 0.2, 800.0, 100.0, -15.0, 0.0, 1.0),
+}
+"""Plain inputs of each kind of command (before ``params`` and ``memory``), to call it once with the
+argument types the kernels give it."""
+
+
+def contract_problem(law: Law) -> str | None:
+    """What is wrong with ``law``'s command against the law interface, found by calling it once with the
+    kernels' argument types (floats; its default parameters and initial memory as tuples of floats), so
+    that numba compiles it alone: a reason with the place in the command's source, or None where it
+    compiles and returns ``(omega_ca, memory)`` with a memory of the declared length. What the command
+    raises on those inputs is not a problem of the interface, and is left to a flight to show."""
+    from numba.core.errors import TypingError
+
+    params = tuple(spec.encoded(spec.default) for spec in law.params.values())
+    memory = tuple(float(v) for v in law.memory.values())
+    try:
+        result = law.command(*_SAMPLE_INPUTS[law.kind], params, memory)
+    except TypingError as exc:
+        return f"numba cannot compile its command for the kernels' arguments: {_numba_reason(str(exc))}"
+    except Exception:
+        return None
+    if not (isinstance(result, tuple) and len(result) == 2):
+        return f"its command must return (omega_ca, memory) (got {result!r})"
+    omega_ca, new = result
+    if isinstance(omega_ca, bool) or not isinstance(omega_ca, (int, float)):
+        return f"its command must return omega_ca as a number [rad/s] (got {type(omega_ca).__name__} {omega_ca!r})"
+    if not isinstance(new, tuple) or len(new) != len(memory) or not all(isinstance(v, float) for v in new):
+        declared = f"{len(memory)} float{'s' * (len(memory) > 1)} ({', '.join(law.memory)})" if memory else "an empty tuple (it declares no memory)"
+        return f"its command must return a memory of {declared} (got {new!r})"
+    return None
+
+
+def _numba_reason(message: str) -> str:
+    """The reason and the place in one line, from numba's typing error message."""
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    reasons = [line for line in lines[1:] if not line.startswith(("During:", "File ", "^", ">>>", "There are", "- Of which"))]
+    reason = reasons[0] if reasons else lines[0]
+    if reason.endswith(":"):
+        detail = next((line for line in lines[lines.index(reason) + 1 :] if line.startswith(">>>")), "")
+        reason = f"{reason} {detail.removeprefix('>>>').strip()}"
+    place = next((line for line in lines if line.startswith("File ")), "")
+    return f"{reason} ({place.removeprefix('File ').rstrip(':').replace(chr(34), '')})" if place else reason
+
+
 def register_law(law: Law, *, replace: bool = False) -> Law:
     """Make ``law`` available to every command and to the Python API.
 
