@@ -5,7 +5,7 @@ import math
 from importlib import resources
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from losca.cli import main
@@ -124,6 +124,7 @@ _COORD = st.floats(-1e5, 1e5, allow_nan=False)
 
 @settings(max_examples=2000, deadline=None)
 @given(_COORD, _COORD, _COORD, _COORD, st.floats(1e-3, 1e4), st.floats(-1.0, 1.0))
+@example(0.0, 0.0, 0.0, 1.4065012707704024e-161, 1.0, 0.0)  # a chord of 1e-161 m, once read as touching the circle
 def test_the_steps_chord_filter_never_hides_an_entry_or_a_new_minimum(ax, ay, ex, ey, radius, nudge):
     """The step skips chord_inside and the minimum's sqrt where may_come_within is False; there, the chord
     never enters the radius and its distance is above it. Chords are also aimed to pass within 1e-12 of

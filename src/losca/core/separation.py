@@ -56,7 +56,7 @@ def chord_inside(ax, ay, ex, ey, az, ez, radius, half_height):
     ee = ex * ex + ey * ey
     ae = ax * ex + ay * ey
     c = ax * ax + ay * ay - radius * radius
-    if ee == 0.0:
+    if ee <= 1e-200:  # a chord shorter than 1e-100 m is its start: below, ee * c underflows and disc reads 0
         return c <= 0.0
     disc = ae * ae - ee * c
     if disc < 0.0:
