@@ -65,3 +65,14 @@ def nan_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
 
 
 NAN_WHEN_ON = Law("tests-nan", nan_command, description="NaN once switched on")
+
+
+@njit(cache=True)
+def hard_over_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """Full turn away from each intruder as an infinite rate: +inf for one on the left, -inf for one on the right."""
+    if active == 0.0:
+        return 0.0, memory
+    return (math.inf if math.sin(bearing - psi_r) < 0.0 else -math.inf), memory
+
+
+HARD_OVER_SUM = Law("tests-hard-over", hard_over_command, description="an infinite command away from each intruder", intruders="sum")

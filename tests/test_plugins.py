@@ -18,7 +18,7 @@ from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, s
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
-from tests.plugin_law import ABEAM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
+from tests.plugin_law import ABEAM, HARD_OVER_SUM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -178,6 +178,28 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
     monkeypatch.chdir(tmp_path)
     assert main(["run", "paper-scenario-1-v1", "--law", "tests-nan", "--out", "nan"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
+
+
+def test_an_infinite_command_saturates_and_a_sum_of_opposite_infinities_is_refused(scenario1, monkeypatch):
+    """+inf saturates at the turn-rate limit (one intruder: a finite flight that turns);
+    under the rule `sum`, +inf against one intruder and -inf against another are NaN, refused by both kernels."""
+    import losca.flight.laws as registry
+    from losca.evaluation.encounters import draw_encounters, lower
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+    from losca.seeds import generator
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    register_law(HARD_OVER_SUM)
+    alone = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-hard-over"), 1)
+    assert alone.summaries[0, SUMMARY.steps_on] > 0
+    assert np.isfinite(alone.finals).all() and 0.0 < alone.distances[0] < 1e4
+    spec = load_campaign_spec("multi-intruder-v1")
+    several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 8), avoidance=True).with_law(make_law("tests-hard-over"))
+    refused = r"^law 'tests-hard-over' commanded \+inf and -inf against two intruders at once, which sum to NaN under its intruders rule 'sum'; its command must be finite under that rule \[rad/s\]$"
+    for kernel in ("shared", "specialised"):
+        with pytest.raises(losca.LoscaError, match=refused):
+            fly(several, 1, kernel=kernel)
 
 
 @njit

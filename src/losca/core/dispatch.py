@@ -262,7 +262,8 @@ class LawStepError(RuntimeError):
 
 
 class CommandNaNError(RuntimeError):
-    """A law commanded a turn rate of NaN while switched on (the kernels raise it; ``losca.flight.engine.fly``
+    """A law commanded a turn rate of NaN while switched on, or +inf and -inf against two intruders under the
+    intruders rule ``sum`` (the kernels raise it with the rest of the sentence; ``losca.flight.engine.fly``
     answers it with a :class:`~losca.errors.LoscaError` naming the law)."""
 
 

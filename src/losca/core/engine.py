@@ -246,7 +246,7 @@ def guidance_step(law, t, x, v_r, v_o, bearing, stamp, on, memory, threat, param
     if on == 0.0:
         return on, memory, threat, 0.0
     if omega_ca != omega_ca:
-        raise CommandNaNError("the law commanded a turn rate of NaN")
+        raise CommandNaNError("commanded a turn rate of NaN while switched on; its command must return a number [rad/s]")
     return on, memory, threat, omega_ca
 
 
@@ -514,6 +514,11 @@ def further_guidance(law, rule, t, dt, x, v_r, on, omega_ca, bearing, stamp, fur
             elif score < best:
                 best = score
                 chosen = omega_j
+    if chosen != chosen:
+        raise CommandNaNError(
+            "commanded +inf and -inf against two intruders at once, which sum to NaN under its intruders rule 'sum';"
+            " its command must be finite under that rule [rad/s]"
+        )
     return chosen, any_on, quiet
 
 

@@ -190,10 +190,8 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
         step_raised = False
     except LawStepError:
         step_raised = True
-    except CommandNaNError:
-        raise LoscaError(
-            f"law {batch.law.label!r} commanded a turn rate of NaN while switched on; its command must return a number [rad/s]"
-        ) from None
+    except CommandNaNError as refused:
+        raise LoscaError(f"law {batch.law.label!r} {refused}") from None
     if step_raised:
         _raise_from_the_law(batch, record, threads)
     *_, records, summaries, finals, distances = arguments
