@@ -1,3 +1,8 @@
+import contextlib
+import io
+import os
+import subprocess
+
 import pytest
 from hypothesis import settings
 
@@ -7,6 +12,25 @@ settings.register_profile("losca", deadline=None)
 settings.load_profile("losca")
 """Property tests have no per-example deadline: the first example of a kernel compiles it (seconds on a
 cold numba cache)."""
+
+
+def losca_cli(*args, cwd=None) -> subprocess.CompletedProcess:
+    """The command line in this process (``losca.cli.main`` in ``cwd``): the exit code, stdout and stderr
+    that ``python -m losca ARGS`` prints there, without a new interpreter's start (1-1.5 s of imports and
+    kernel loads each); ``tests/test_cli.py`` checks that both give the same. Tests whose point is the
+    process itself (its environment, a kill, what it imports) start one."""
+    from losca.cli import main
+
+    stdout, stderr = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            code = main([str(arg) for arg in args])
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["losca", *map(str, args)], code, stdout.getvalue(), stderr.getvalue())
 
 
 @pytest.fixture(scope="session")

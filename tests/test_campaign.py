@@ -20,7 +20,7 @@ from losca.flight.engine import fly, run_batch
 from losca.flight.lowering import lower_scenario
 from losca.flight.sim import fly_single
 from losca.scenarios import _builtin_files
-from tests.conftest import run
+from tests.conftest import losca_cli, run
 
 
 def _spec_dict(name="straight-line-v1", **changes):
@@ -202,11 +202,11 @@ def test_resume_refuses_shards_of_another_version(tmp_path, monkeypatch):
 def test_kill_and_resume_equals_uninterrupted(tmp_path):
     spec_path = tmp_path / "small.toml"
     text = _builtin_files("campaigns")["straight-line-v1"].read_text()
-    spec_path.write_text(text.replace('id = "straight-line-v1"', 'id = "small-v1"').replace("shard_size = 10000", "shard_size = 400"))
-    args = [sys.executable, "-m", "losca", "campaign", str(spec_path), "--n", "4000", "--seed", "9", "--workers", "1"]
-    subprocess.run([*args, "--out", str(tmp_path / "whole")], check=True, capture_output=True)
+    spec_path.write_text(text.replace('id = "straight-line-v1"', 'id = "small-v1"').replace("shard_size = 10000", "shard_size = 200"))
+    args = ["campaign", str(spec_path), "--n", "2000", "--seed", "9", "--workers", "1"]
+    assert losca_cli(*args, "--out", tmp_path / "whole").returncode == 0
     killed = tmp_path / "killed"
-    proc = subprocess.Popen([*args, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen([sys.executable, "-m", "losca", *args, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline and len(list((killed / "shards").glob("*.parquet"))) < 2:
         time.sleep(0.05)
@@ -215,15 +215,12 @@ def test_kill_and_resume_equals_uninterrupted(tmp_path):
     written = len(list((killed / "shards").glob("*.parquet")))
     assert 2 <= written < 10, "the run must be killed part-way"
     assert not (killed / "summary.json").exists()
-    subprocess.run([*args, "--out", str(killed), "--resume"], check=True, capture_output=True)
+    assert losca_cli(*args, "--out", killed, "--resume").returncode == 0
     assert (killed / "summary.json").read_bytes() == (tmp_path / "whole" / "summary.json").read_bytes()
 
 
 def test_smoke_campaign_cli(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "1000", "--seed", "3", "--out", "c", "--json"],
-        capture_output=True, text=True, cwd=tmp_path,
-    )
+    proc = losca_cli("campaign", "straight-line-v1", "--n", "1000", "--seed", "3", "--out", "c", "--json", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     s = json.loads(proc.stdout)
     for key in ("encounters", "nmac_with", "nmac_without", "risk_ratio", "risk_ratio_ci", "induced_nmac"):
@@ -257,7 +254,7 @@ def test_spec_validation(changes, match):
 
 
 def test_cli_campaign_bad_input(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "losca", "campaign", "straight-line-v1", "--n", "0"], capture_output=True, text=True, cwd=tmp_path)
+    proc = losca_cli("campaign", "straight-line-v1", "--n", "0", cwd=tmp_path)
     assert proc.returncode == 2 and "--n must be greater than or equal to 1 (got '0')" in proc.stderr
     assert list(tmp_path.iterdir()) == []
 

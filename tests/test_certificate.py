@@ -1,8 +1,6 @@
 """Lemma 1 against the paper's published numbers (Section 4.1)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,6 +9,7 @@ from hypothesis import strategies as st
 
 from losca import ParameterError
 from losca.theory.certificate import CertificateInputs, certify, lyapunov_matrices
+from tests.conftest import losca_cli
 
 
 def test_lambda_v_matches_paper():
@@ -95,9 +94,8 @@ def test_invalid_inputs(kwargs, match):
 
 
 def test_cli_json_keys():
-    out = subprocess.run(
-        [sys.executable, "-m", "losca", "certify", "--cd", "0.3033", "--json"], capture_output=True, text=True, check=True
-    )
+    out = losca_cli("certify", "--cd", "0.3033", "--json")
+    assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     for key in ("lambda_v", "c_d", "c_d_max", "k_min", "obstacle_speed_max", "guaranteed_distance", "conditions"):
         assert key in data
@@ -106,7 +104,7 @@ def test_cli_json_keys():
 
 
 def test_cli_bad_flag_exits_2():
-    out = subprocess.run([sys.executable, "-m", "losca", "certify", "--k", "-1"], capture_output=True, text=True)
+    out = losca_cli("certify", "--k", "-1")
     assert out.returncode == 2
     assert "--k must be greater than or equal to 0.000001 (got '-1')" in out.stderr
     assert "Traceback" not in out.stderr

@@ -13,6 +13,7 @@ from losca.theory.certificate import CertificateInputs, certify, lyapunov_matric
 from losca.theory.design import design_search
 from losca.theory.envelope import REGIONS, compute_envelope
 from losca.theory.falsify import boundary_max_rate, falsify
+from tests.conftest import losca_cli
 
 
 @settings(max_examples=200, deadline=None)
@@ -165,11 +166,7 @@ def test_envelope_regions():
     assert np.all(np.diff(env.worst_min_distance[:, 0]) > 0)  # detecting a static obstacle earlier helps
 
 
-def _cli(*args, cwd=None):
-    import subprocess
-    import sys
-
-    return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=cwd)
+_cli = losca_cli
 
 
 def test_cli_strict_side_by_side_json():

@@ -9,10 +9,28 @@ import pyarrow.parquet as pq
 import pytest
 
 from losca.core.engine import RECORD_COLUMNS
+from tests.conftest import losca_cli as losca
 
 
-def losca(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=cwd)
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json"],
+        ["run", "paper-scenario-1-v1", "--obstacle-speed", "nan", "--out", "o"],
+        ["campaign", "straight-line-v1", "--n", "0"],
+    ],
+)
+def test_the_command_line_in_process_answers_as_a_new_process(tmp_path, args):
+    """What the tests' in-process ``losca_cli`` returns is what ``python -m losca`` returns: the exit
+    code, stdout and stderr, and the files written."""
+    inside, outside = tmp_path / "inside", tmp_path / "outside"
+    inside.mkdir(), outside.mkdir()
+    got = losca(*args, cwd=inside)
+    real = subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=outside)
+    assert (got.returncode, got.stdout, got.stderr) == (real.returncode, real.stdout, real.stderr)
+    written = sorted(p.relative_to(inside) for p in inside.rglob("*") if p.is_file())
+    assert written == sorted(p.relative_to(outside) for p in outside.rglob("*") if p.is_file())
+    assert all((inside / name).read_bytes() == (outside / name).read_bytes() for name in written)
 
 
 def test_run_writes_csv_and_summary(tmp_path):

@@ -2,8 +2,6 @@
 
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
@@ -12,7 +10,7 @@ from losca.core.baselines import mvp_command, velocity_obstacle_command
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import load_campaign_spec
 from losca.flight.laws import get_law, law_names, make_law, parse_law, parse_laws
-from tests.conftest import RATE, SIDE, command_after
+from tests.conftest import RATE, SIDE, command_after, losca_cli
 
 
 def _command(name, psi, bearings, **params):
@@ -141,18 +139,15 @@ def test_biased_law_beats_the_paper_risk_ratio_fourfold():
 
 
 def test_compare_cli_json(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "paper,mvp", "--sensor", "camera-good",
-         "--n", "300", "--out", "c", "--json"],
-        capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
+    args = ["straight-line-v1", "--laws", "paper,mvp", "--sensor", "camera-good", "--n", "300", "--out", "c", "--json"]
+    proc = losca_cli("compare", *args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert set(data) == {"paper", "mvp"}
     for law, full in (("paper", False), ("mvp", True)):
         assert {"risk_ratio", "risk_ratio_ci", "full_info"} <= set(data[law]) and data[law]["full_info"] is full
     assert (tmp_path / "c" / "pareto.png").exists() and (tmp_path / "c" / "compare.md").exists()
-    laws = subprocess.run([sys.executable, "-m", "losca", "laws", "--json"], capture_output=True, text=True)
+    laws = losca_cli("laws", "--json")
     assert json.loads(laws.stdout)["biased"]["params"]["beta"]["default"] == 0.7
-    bad = subprocess.run([sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "pn"], capture_output=True, text=True, cwd=tmp_path)
+    bad = losca_cli("compare", "straight-line-v1", "--laws", "pn", cwd=tmp_path)
     assert bad.returncode == 2 and "unknown law 'pn'" in bad.stderr

@@ -1,8 +1,6 @@
 """The hindsight bound (losca.evaluation.hindsight, `losca bound`)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -13,6 +11,7 @@ from losca.evaluation.encounters import load_campaign_spec
 from losca.evaluation.hindsight import DURATIONS, hindsight_bound
 from losca.flight.laws import make_law
 from losca.flight.sensors import sensor_profile
+from tests.conftest import losca_cli
 
 
 @pytest.fixture(scope="module")
@@ -47,15 +46,12 @@ def test_bound_clears_every_collision_course_of_straight_line():
 
 
 def test_bound_cli(tmp_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "losca", "bound", "straight-line-v1", "--n", "50", "--seed", "1", "--laws", "paper", "--json"],
-        capture_output=True, text=True, cwd=tmp_path,
-    )  # fmt: skip
+    out = losca_cli("bound", "straight-line-v1", "--n", "50", "--seed", "1", "--laws", "paper", "--json", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["spec"] == "straight-line-v1" and data["n"] == 50 and np.isfinite(data["bound"]["risk_ratio"])
     (paper,) = compare_laws(load_campaign_spec("straight-line-v1"), [make_law("paper")], None, 50, 1)
     assert data["laws"]["paper"]["risk_ratio"] == paper.summary["risk_ratio"]
     assert data["laws"]["paper"]["nmac_without"] == data["bound"]["nmac_without"] == 50
-    bad = subprocess.run([sys.executable, "-m", "losca", "bound", "straight-line-v1", "--n", "0"], capture_output=True, text=True, cwd=tmp_path)
+    bad = losca_cli("bound", "straight-line-v1", "--n", "0", cwd=tmp_path)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and not list(tmp_path.iterdir())

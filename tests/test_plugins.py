@@ -18,6 +18,7 @@ from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, s
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
+from tests.conftest import losca_cli
 from tests.plugin_law import ABEAM, HARD_OVER_SUM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,9 +122,7 @@ def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
     file.write_text(text.replace('law = "paper"\nparams = { k = 1.1 }', 'law = "biased"\nparams = { beta = 0.5 }\nsensor = "camera-good"'))
     runs = {}
     for name, args in (("flags", ["paper-scenario-1-v1", "--law", "biased:beta=0.5", "--sensor", "camera-good"]), ("file", [str(file)])):
-        proc = subprocess.run(
-            [sys.executable, "-m", "losca", "run", *args, "--obstacle-speed", "18", "--out", name], capture_output=True, text=True, cwd=tmp_path
-        )
+        proc = losca_cli("run", *args, "--obstacle-speed", "18", "--out", name, cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr
         runs[name] = (tmp_path / name / "timeseries.csv").read_bytes()
     assert runs["flags"] == runs["file"]

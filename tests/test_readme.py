@@ -50,21 +50,37 @@ def test_readme_lists_every_command():
     assert listed == set(typer.main.get_command(app).commands)
 
 
-def _run_all(folder: Path, monkeypatch, which: int, skip=("bench",)):
-    monkeypatch.chdir(folder)
+def _groups() -> dict[str, list[str]]:
+    """README's lines (but ``bench``) in groups that run in order in one folder: the lines of one command
+    on one subject (``campaign straight-line-v1`` and its ``--resume``), and a line that reads a folder
+    with the line that writes it (``report losca-out/reproduce`` after ``reproduce --out losca-out/reproduce``)."""
+    groups: dict[str, list[str]] = {}
+    writers: dict[str, str] = {}
     for line in _lines():
-        args = _scaled(_variants(line)[which])
-        if args[0] in skip:
+        words = line.split()[1:]
+        if words[0] == "bench":
             continue
+        subject = words[:2] if len(words) > 1 and re.fullmatch(r"\w[\w.-]*", words[1]) else words[:1]
+        key = next((writers[w] for w in words[1:] if w in writers), " ".join(subject))
+        groups.setdefault(key, []).append(line)
+        if "--out" in words:
+            writers[words[words.index("--out") + 1]] = key
+    return groups
+
+
+@pytest.mark.parametrize("which", [0, 1], ids=["bare", "with-options"])
+@pytest.mark.parametrize("group", list(_groups()))
+def test_readme_lines_run(tmp_path, monkeypatch, group, which):
+    monkeypatch.chdir(tmp_path)
+    for line in _groups()[group]:
+        args = _scaled(_variants(line)[which])
         assert main(args) == 0, " ".join(args)
 
 
-def test_readme_lines_run_bare(tmp_path, monkeypatch):
-    _run_all(tmp_path, monkeypatch, 0)
-
-
-def test_readme_lines_run_with_their_options(tmp_path, monkeypatch):
-    _run_all(tmp_path, monkeypatch, 1)
+def test_every_readme_line_is_run():
+    grouped = [line for lines in _groups().values() for line in lines]
+    assert sorted(grouped) == sorted(line for line in _lines() if line.split()[1] != "bench")
+    assert len(grouped) >= 20
 
 
 @pytest.mark.slow

@@ -2,8 +2,6 @@
 
 import copy
 import math
-import subprocess
-import sys
 import tomllib
 
 import numpy as np
@@ -15,6 +13,7 @@ from losca.flight.lowering import lower_scenario
 from losca.geometry import closest_approach
 from losca.scenarios import _builtin_files
 from losca.scenarios.schema import scenario_from_dict
+from tests.conftest import losca_cli
 
 
 def _base():
@@ -132,9 +131,7 @@ def test_cli_rejects_bad_file_with_one_line_and_writes_nothing(tmp_path, text_ch
     path = tmp_path / "bad.toml"
     path.write_text(_builtin_files()["paper-scenario-1-v1"].read_text().replace(*text_change, 1))
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-m", "losca", "run", str(path), "--out", str(out)], capture_output=True, text=True, cwd=tmp_path
-    )
+    proc = losca_cli("run", path, "--out", out, cwd=tmp_path)
     assert proc.returncode == 2
     assert match in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
