@@ -19,6 +19,7 @@ from losca.core.geometry import wrap_angle
 from losca.scenarios import _builtin_files
 
 SCENARIO = tomllib.loads(_builtin_files()["paper-scenario-1-v1"].read_text())
+SCENARIO["simulation"]["horizon"] = 60.0  # detection at 33 s: every part flies, in a fifth of the steps
 CAMPAIGN = tomllib.loads(_builtin_files("campaigns")["straight-line-v1"].read_text())
 NASTY = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e12, -1.0, 0.0, "text", True, [1, 2], {"a": 1}, None]
 
