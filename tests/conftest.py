@@ -14,6 +14,17 @@ settings.load_profile("losca")
 cold numba cache)."""
 
 
+@pytest.fixture(autouse=True)
+def flown_as_in_a_new_process(monkeypatch):
+    """Each test starts with no encounter-steps flown, as a command in a new process does: ``fly``'s
+    ``auto`` kernel then switches to a law's specialised kernel within a test only (``tests/test_engine.py``
+    checks the switch), not wherever earlier tests in the same worker happened to pass
+    ``SPECIALISE_AFTER`` (which compiled that law's kernel, 5-8 s, in whichever test came next)."""
+    from losca.flight import engine
+
+    monkeypatch.setattr(engine, "_FLOWN", {})
+
+
 def losca_cli(*args, cwd=None) -> subprocess.CompletedProcess:
     """The command line in this process (``losca.cli.main`` in ``cwd``): the exit code, stdout and stderr
     that ``python -m losca ARGS`` prints there, without a new interpreter's start (1-1.5 s of imports and
