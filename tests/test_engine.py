@@ -408,6 +408,21 @@ def test_a_new_law_flies_without_a_kernel_of_its_own(scenario1, monkeypatch):
     assert specialised.summaries.tobytes() == shared.summaries.tobytes()
 
 
+def test_only_rows_whose_switch_can_turn_on_count_toward_the_specialised_kernel(scenario1):
+    """An unavoided arm (its switch never turns on) flies the same law's rows without engaging it: its
+    steps leave the law's count toward SPECIALISE_AFTER alone; an avoided arm's add rows x steps."""
+    from losca.flight import engine
+
+    avoided = lower_scenario(scenario1, obstacle_speed=18.0).rows(np.zeros(3, dtype=int))
+    unavoided = lower_scenario(scenario1, obstacle_speed=18.0, avoidance=False).rows(np.zeros(3, dtype=int))
+    which = (avoided.law.key, True)
+    assert unavoided.law.key == avoided.law.key
+    fly(unavoided, 1)
+    assert engine._FLOWN.get(which, 0) == 0
+    fly(avoided, 1)
+    assert engine._FLOWN[which] == 3 * avoided.n_steps
+
+
 def test_fly_names_the_kernels_it_knows(scenario1):
     from losca.errors import ParameterError
     from losca.flight.lowering import lower_scenario

@@ -19,7 +19,7 @@ import numpy as np
 from ..core.dispatch import KERNEL_LAWS, CommandNaNError, KernelCacheError, LawStepError, compiled_entry, law_address
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
-from ..core.switching import SWITCH
+from ..core.switching import NEVER, SWITCH
 from ..errors import LoscaError, ParameterError, check_integer
 from .laws import Law, LawChoice, contract_problem
 
@@ -33,7 +33,8 @@ without further intruders): every other argument's type is fixed by :func:`fly`.
 SPECIALISE_AFTER = 3 * 10**8
 """A law flies through the kernel that every law shares (its step called through a pointer) until its
 batches in this process reach this many encounter-steps (rows x control periods, against one intruder
-or several); from then on through a kernel specialised to it, its command inlined: 12-15 ns less per
+or several; rows whose switch can never turn on, an unavoided arm's, do not count: no bearing reaches
+the law there, and campaigns coast them in 3-4 holds); from then on through a kernel specialised to it, its command inlined: 12-15 ns less per
 step, 5-8 s to compile once per law (then loaded from numba's cache). The encounter-steps bound the
 holds flown (coasting and the early stop skip many), so by the threshold the shared kernel has cost
 about as much extra as half a compilation. Both kernels give the same bits (docs/performance.md, "One
@@ -161,8 +162,8 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
         Record every encounter's time series at the control rate (memory: N (n_steps + 1) 22 floats).
     kernel : {"auto", "shared", "specialised"}
         The compiled kernel to fly: the one every law shares, one specialised to the batch's law, or
-        (auto) the shared one until the law has flown :data:`SPECIALISE_AFTER` encounter-steps in this
-        process. The bits are the same.
+        (auto) the shared one until the law has flown :data:`SPECIALISE_AFTER` encounter-steps with its
+        switch able to turn on in this process. The bits are the same.
 
     Returns
     -------
@@ -181,7 +182,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
             " shorten simulation.horizon or lower simulation.control_rate"
         )
     which = (batch.law.key, batch.intruders is None)
-    _FLOWN[which] = _FLOWN.get(which, 0) + n * batch.n_steps
+    _FLOWN[which] = _FLOWN.get(which, 0) + int(np.count_nonzero(batch.switch[:, SWITCH.mode] != NEVER)) * batch.n_steps
     arguments = _kernel_arguments(batch, record)
     specialised = kernel == "specialised" or (kernel == "auto" and _FLOWN[which] >= SPECIALISE_AFTER)
     entry, law = compiled_kernel(batch, specialised, arguments)
