@@ -6,7 +6,8 @@ the minimal closed-loop step written as one plain loop, timed in the same run on
 the yardstick of the engine's per-core speed (``batch_to_floor_ratio``), with the full-featured step
 (``camera-good`` sensor, switch, law memory) against it too. The engine's figures are those of the
 kernel specialised to the law, which a campaign flies once its law has flown
-:data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps; the kernel every law shares (what small
+:data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps (the projected 10^6 campaign too: it flies
+the rest of its encounters so); the kernel every law shares (what small
 batches and single runs fly) is timed beside it (``shared_kernel_steps_per_s_1core``). Kernel figures
 are the best of three runs (the machine's other load only ever slows a run down).
 """
@@ -30,6 +31,7 @@ from .core.laws import SIDE_FIXED, tangent_step
 from .core.sensors import SENSOR
 from .evaluation.campaign import plan_campaign, run_campaign
 from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
+from .flight import engine as flight_engine
 from .flight.engine import Batch, available_threads, run_batch
 from .flight.laws import Law, law_names, make_law, register_law
 from .flight.reference import simulate_reference
@@ -286,6 +288,10 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         _, elapsed = _timed(lambda j=j: simulate_reference(batch.rows(slice(j, j + 1)), rtol=1e-8, atol=1e-6))
         t_ref += elapsed
 
+    # A 10^6 campaign flies all but its first 2 x 10^4 encounters through the kernel specialised to its law
+    # (flight.engine.SPECIALISE_AFTER): the projection times that one.
+    which = (batch.law.key, True)
+    flight_engine._FLOWN[which] = max(flight_engine._FLOWN.get(which, 0), flight_engine.SPECIALISE_AFTER)
     with tempfile.TemporaryDirectory() as folder:
         plan = plan_campaign(spec, n_campaign, seed)
         _, t_campaign = _timed(lambda: run_campaign(plan, Path(folder) / "c"))
