@@ -166,26 +166,23 @@ def test_envelope_regions():
     assert np.all(np.diff(env.worst_min_distance[:, 0]) > 0)  # detecting a static obstacle earlier helps
 
 
-_cli = losca_cli
-
-
 def test_cli_strict_side_by_side_json():
     import json
 
-    proc = _cli("certify", "--mode", "strict", "--json")
+    proc = losca_cli("certify", "--mode", "strict", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["mode"] == "strict" and data["worst_vr"] == 18.0
     assert set(data["side_by_side"]) == {"paper", "strict"}
     assert data["side_by_side"]["paper"]["obstacle_speed_max"] > data["side_by_side"]["strict"]["obstacle_speed_max"]
-    bad = _cli("certify", "--mode", "loose")
+    bad = losca_cli("certify", "--mode", "loose")
     assert bad.returncode == 2 and "--mode 'loose' is not one of 'paper', 'strict'" in bad.stderr
 
 
 def test_cli_falsify_json():
     import json
 
-    proc = _cli("certify", "--mode", "strict", "--falsify", "--json")
+    proc = losca_cli("certify", "--mode", "strict", "--falsify", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert "numerical_obstacle_speed_max" in data and isinstance(data["counterexamples"], list)
@@ -195,7 +192,7 @@ def test_cli_falsify_json():
 def test_cli_envelope_smoke(tmp_path):
     import json
 
-    proc = _cli("envelope", "--headings", "8", "--out", str(tmp_path / "e"), "--json")
+    proc = losca_cli("envelope", "--headings", "8", "--out", str(tmp_path / "e"), "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert set(data["regions"]) == set(REGIONS)

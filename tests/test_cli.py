@@ -9,7 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from losca.core.engine import RECORD_COLUMNS
-from tests.conftest import losca_cli as losca
+from tests.conftest import losca_cli
 
 
 @pytest.mark.parametrize(
@@ -25,7 +25,7 @@ def test_the_command_line_in_process_answers_as_a_new_process(tmp_path, args):
     code, stdout and stderr, and the files written."""
     inside, outside = tmp_path / "inside", tmp_path / "outside"
     inside.mkdir(), outside.mkdir()
-    got = losca(*args, cwd=inside)
+    got = losca_cli(*args, cwd=inside)
     real = subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, cwd=outside)
     assert (got.returncode, got.stdout, got.stderr) == (real.returncode, real.stdout, real.stderr)
     written = sorted(p.relative_to(inside) for p in inside.rglob("*") if p.is_file())
@@ -34,7 +34,7 @@ def test_the_command_line_in_process_answers_as_a_new_process(tmp_path, args):
 
 
 def test_run_writes_csv_and_summary(tmp_path):
-    proc = losca("run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json", cwd=tmp_path)
+    proc = losca_cli("run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert {"min_distance", "time_of_min_distance", "avoidance_intervals"} <= set(summary)
@@ -49,7 +49,7 @@ def test_run_writes_csv_and_summary(tmp_path):
 
 
 def test_run_no_avoidance_parquet(tmp_path):
-    proc = losca("run", "paper-scenario-2-v1", "--no-avoidance", "--format", "parquet", "--out", "o", "--json", cwd=tmp_path)
+    proc = losca_cli("run", "paper-scenario-2-v1", "--no-avoidance", "--format", "parquet", "--out", "o", "--json", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["avoidance_intervals"] == []
@@ -59,13 +59,13 @@ def test_run_no_avoidance_parquet(tmp_path):
 
 
 def test_run_bad_format(tmp_path):
-    proc = losca("run", "paper-scenario-1-v1", "--format", "xlsx", cwd=tmp_path)
+    proc = losca_cli("run", "paper-scenario-1-v1", "--format", "xlsx", cwd=tmp_path)
     assert proc.returncode == 2 and "--format 'xlsx' is not one of 'csv', 'parquet'" in proc.stderr
     assert list(tmp_path.iterdir()) == []
 
 
 def test_scenarios_lists_builtins(tmp_path):
-    proc = losca("scenarios", cwd=tmp_path)
+    proc = losca_cli("scenarios", cwd=tmp_path)
     assert proc.returncode == 0
     assert "paper-scenario-1-v1" in proc.stdout and "paper-scenario-2-v1" in proc.stdout
 
@@ -73,7 +73,7 @@ def test_scenarios_lists_builtins(tmp_path):
 @pytest.fixture(scope="module")
 def short_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    proc = losca("reproduce", "--out", str(out), "--horizon-cap", "60", cwd=out)
+    proc = losca_cli("reproduce", "--out", str(out), "--horizon-cap", "60", cwd=out)
     assert proc.returncode == 0, proc.stderr
     return out, proc.stdout
 

@@ -34,11 +34,11 @@ SPECIALISE_AFTER = 3 * 10**8
 """A law flies through the kernel that every law shares (its step called through a pointer) until its
 batches in this process reach this many encounter-steps (rows x control periods, against one intruder
 or several; rows whose switch can never turn on, an unavoided arm's, do not count: no bearing reaches
-the law there, and campaigns coast them in 3-4 holds); from then on through a kernel specialised to it, its command inlined: 12-15 ns less per
-step, 5-8 s to compile once per law (then loaded from numba's cache). The encounter-steps bound the
-holds flown (coasting and the early stop skip many), so by the threshold the shared kernel has cost
-about as much extra as half a compilation. Both kernels give the same bits (docs/performance.md, "One
-kernel for every law")."""
+the law there, and campaigns coast them in 3-4 holds); from then on through a kernel specialised to
+it, its command inlined: 12-15 ns less per step, 5-8 s to compile once per law (then loaded from
+numba's cache). The encounter-steps bound the holds flown (coasting and the early stop skip many), so
+by the threshold the shared kernel has cost about as much extra as half a compilation. Both kernels
+give the same bits (docs/performance.md, "One kernel for every law")."""
 
 KERNELS = ("auto", "shared", "specialised")
 """What :func:`fly` may fly a batch through."""
