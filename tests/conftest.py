@@ -16,13 +16,14 @@ cold numba cache)."""
 
 @pytest.fixture(autouse=True)
 def flown_as_in_a_new_process(monkeypatch):
-    """Each test starts with no encounter-steps flown, as a command in a new process does: ``fly``'s
-    ``auto`` kernel then switches to a law's specialised kernel within a test only (``tests/test_engine.py``
-    checks the switch), not wherever earlier tests in the same worker happened to pass
-    ``SPECIALISE_AFTER`` (which compiled that law's kernel, 5-8 s, in whichever test came next)."""
+    """Each test starts with no encounter-steps flown and numba's cache not yet asked, as a command in a new
+    process does: ``fly``'s ``auto`` kernel then switches to a law's specialised kernel within a test only
+    (``tests/test_engine.py`` checks the switch), not wherever earlier tests in the same worker happened
+    to pass ``SPECIALISE_AFTER`` (which compiled that law's kernel, 5-8 s, in whichever test came next)."""
     from losca.flight import engine
 
     monkeypatch.setattr(engine, "_FLOWN", {})
+    monkeypatch.setattr(engine, "_AT_HAND", {})
 
 
 def losca_cli(*args, cwd=None) -> subprocess.CompletedProcess:

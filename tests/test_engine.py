@@ -408,6 +408,55 @@ def test_a_new_law_flies_without_a_kernel_of_its_own(scenario1, monkeypatch):
     assert specialised.summaries.tobytes() == shared.summaries.tobytes()
 
 
+def test_a_kernel_in_numbas_cache_is_at_hand_without_loading_it(tmp_path, monkeypatch):
+    """``entry_at_hand`` reads numba's cache index: a function compiled for one type in another module
+    object (a new process, in effect) is at hand for that type only, and asking compiles nothing."""
+    import importlib.util
+
+    import numba
+    from numba.core import config
+
+    from losca.core.dispatch import entry_at_hand
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "cached_function.py").write_text("import numba\n\n\n@numba.njit(cache=True)\ndef twice(x):\n    return 2 * x\n")
+
+    def fresh_module():
+        spec = importlib.util.spec_from_file_location("cached_function", tmp_path / "cached_function.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    first = fresh_module().twice
+    assert not entry_at_hand(first, 1.5)
+    assert first(1.5) == 3.0 and entry_at_hand(first, 1.5)
+    later = fresh_module().twice
+    assert not later.overloads
+    assert entry_at_hand(later, 2.5) and not entry_at_hand(later, 2) and not entry_at_hand(later, "a")
+    assert not later.overloads
+    assert not entry_at_hand(numba.njit(lambda x: 2 * x), 1.5)  # no cache: only this process's overloads
+
+
+def test_auto_flies_the_specialised_kernel_at_once_where_it_is_at_hand(scenario1, monkeypatch):
+    """A law whose specialised kernel is compiled (here, in this process) flies it from its first batch,
+    with the shared kernel's bits; where numba's cache answered that it had none, the shared one."""
+    from losca.flight import engine
+
+    batch = lower_scenario(scenario1, obstacle_speed=18.0)
+    engine.compiled_kernel(batch, True)
+    shared = fly(batch, 1, kernel="shared")
+    monkeypatch.setattr(engine, "_ENTRY_POINTS", {})
+    monkeypatch.setattr(engine, "_AT_HAND", {})
+    flown = fly(batch, 1)
+    assert set(engine._ENTRY_POINTS) == {(batch.law.key, True)}
+    assert engine._FLOWN[(batch.law.key, True)] < engine.SPECIALISE_AFTER
+    assert flown.summaries.tobytes() == shared.summaries.tobytes()
+    monkeypatch.setitem(engine._AT_HAND, (batch.law.key, True), False)
+    monkeypatch.setattr(engine, "_ENTRY_POINTS", {})
+    fly(batch, 1)
+    assert set(engine._ENTRY_POINTS) == {(None, True)}
+
+
 def test_only_rows_whose_switch_can_turn_on_count_toward_the_specialised_kernel(scenario1):
     """An unavoided arm (its switch never turns on) flies the same law's rows without engaging it: its
     steps leave the law's count toward SPECIALISE_AFTER alone; an avoided arm's add rows x steps."""

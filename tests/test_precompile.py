@@ -12,6 +12,7 @@ from numba.core.caching import UserProvidedCacheLocator
 
 import losca.core as core
 from losca.core.engine import simulate_batch
+from losca.flight.laws import make_law
 from losca.laws.paper import command
 from losca.precompile import main
 
@@ -33,13 +34,20 @@ class Count(event.Listener):
 
 
 event.register("numba:compile", Count())
+import numpy as np
+from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+from losca.flight import engine
+
+spec = load_campaign_spec("straight-line-v1")
+engine.fly(lower(spec, draw_encounters(spec, np.random.default_rng(0), 0, 2), avoidance=True))
+first_kernels = [law for law, _ in engine._ENTRY_POINTS]
 from losca.precompile import TARGETS
 for flight in TARGETS.values():
     flight()
 import losca.core
 from losca.core.dispatch import _STEPS
 compiled += [f"step of {key}" for key, step in _STEPS.items() if not step.cache_hits]  # a law's step compiles with no event
-print(json.dumps({"compiled": compiled, "package": str(losca.core.PACKAGE), "steps": len(_STEPS)}))
+print(json.dumps({"compiled": compiled, "package": str(losca.core.PACKAGE), "steps": len(_STEPS), "first_kernels": first_kernels}))
 """
 
 
@@ -101,3 +109,4 @@ def test_a_fresh_install_of_the_wheel_compiles_nothing_for_its_first_flights(tmp
     result = json.loads(out.stdout)
     assert Path(result["package"]).is_relative_to(target)
     assert result["compiled"] == [] and result["steps"] >= 10
+    assert result["first_kernels"] == [make_law("paper").key]  # a campaign's first batch flies the shipped specialised kernel

@@ -5,10 +5,11 @@ stop are off, so every encounter flies its full horizon step by step. The floor 
 the minimal closed-loop step written as one plain loop, timed in the same run on the same encounters:
 the yardstick of the engine's per-core speed (``batch_to_floor_ratio``), with the full-featured step
 (``camera-good`` sensor, switch, law memory) against it too. The engine's figures are those of the
-kernel specialised to the law, which a campaign flies once its law has flown
-:data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps (the projected 10^6 campaign too: it flies
-the rest of its encounters so); the kernel every law shares (what small
-batches and single runs fly) is timed beside it (``shared_kernel_steps_per_s_1core``). Kernel figures
+kernel specialised to the law, which a campaign flies from its first encounter where numba's cache holds
+it (the paper law's ships with the install) and else once its law has flown
+:data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps (the projected 10^6 campaign too); the
+kernel every law shares (what a law without a kernel of its own flies first) is timed beside it
+(``shared_kernel_steps_per_s_1core``). Kernel figures
 are the best of three runs (the machine's other load only ever slows a run down).
 """
 
@@ -288,8 +289,8 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
         _, elapsed = _timed(lambda j=j: simulate_reference(batch.rows(slice(j, j + 1)), rtol=1e-8, atol=1e-6))
         t_ref += elapsed
 
-    # A 10^6 campaign flies all but its first 2 x 10^4 encounters through the kernel specialised to its law
-    # (flight.engine.SPECIALISE_AFTER): the projection times that one.
+    # A 10^6 campaign flies the kernel specialised to its law, from its first encounter where numba's cache
+    # holds it and else after its first 2 x 10^4 (flight.engine.SPECIALISE_AFTER): the projection times that one.
     which = (batch.law.key, True)
     flight_engine._FLOWN[which] = max(flight_engine._FLOWN.get(which, 0), flight_engine.SPECIALISE_AFTER)
     with tempfile.TemporaryDirectory() as folder:

@@ -52,9 +52,8 @@ def _shared_several() -> None:
 
 
 def _paper() -> None:
-    """The paper law's kernel specialised to it (no further intruders), and the draws' kernels: what a
-    large ``campaign straight-line-v1`` flies once it has flown
-    :data:`~losca.flight.engine.SPECIALISE_AFTER` encounter-steps."""
+    """The paper law's kernel specialised to it (no further intruders), and the draws' kernels: what every
+    paper-law batch against one intruder flies once it is in the cache (``losca.flight.engine.fly``)."""
     from .evaluation.encounters import draw_encounters, load_campaign_spec, lower
     from .flight.engine import compiled_kernel
 

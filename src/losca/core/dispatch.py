@@ -26,6 +26,7 @@ Both return ``(omega_ca [rad/s], new memory)``; ``params`` and ``memory`` are tu
 """
 
 import math
+import pickle
 from dataclasses import dataclass
 
 from llvmlite import ir
@@ -241,7 +242,7 @@ def compiled_entry(dispatcher, *args, literal_first: bool = False):
     slices call this entry point instead of the dispatcher: numba's dispatch costs microseconds a call
     from Python (19 ms where an argument is forced to a literal), the entry point 1 us.
     """
-    wanted = tuple(types.literal(a) if literal_first and i == 0 else typeof(a) for i, a in enumerate(args))
+    wanted = _argument_types(args, literal_first)
     for signature, compiled in dispatcher.overloads.items():
         if tuple(signature) == wanted:
             return compiled.entry_point
@@ -253,6 +254,26 @@ def compiled_entry(dispatcher, *args, literal_first: bool = False):
             "(most likely saved there by two processes at once); delete that folder: it is rebuilt at the next run"
         )
     return compiled.entry_point
+
+
+def _argument_types(args: tuple, literal_first: bool) -> tuple:
+    return tuple(types.literal(a) if literal_first and i == 0 else typeof(a) for i, a in enumerate(args))
+
+
+def entry_at_hand(dispatcher, *args, literal_first: bool = False) -> bool:
+    """Whether :func:`compiled_entry` would find ``dispatcher``'s entry point for ``args`` compiled in this
+    process or in numba's on-disk cache (its index, read without loading the code), so that it need not
+    compile. Where numba's cache is off or its index cannot be read, only this process's overloads count."""
+    wanted = _argument_types(args, literal_first)
+    if any(tuple(signature) == wanted for signature in dispatcher.overloads):
+        return True
+    cache = dispatcher._cache
+    try:
+        if not cache._enabled:
+            return False
+        return cache._index_key(wanted, dispatcher.targetctx.codegen()) in cache._cache_file._load_index()
+    except (AttributeError, OSError, EOFError, pickle.UnpicklingError):
+        return False
 
 
 class LawStepError(RuntimeError):

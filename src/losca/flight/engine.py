@@ -16,7 +16,7 @@ from typing import NoReturn
 import numba
 import numpy as np
 
-from ..core.dispatch import KERNEL_LAWS, CommandNaNError, KernelCacheError, LawStepError, compiled_entry, law_address
+from ..core.dispatch import KERNEL_LAWS, CommandNaNError, KernelCacheError, LawStepError, compiled_entry, entry_at_hand, law_address
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
 from ..core.switching import NEVER, SWITCH
@@ -31,20 +31,25 @@ _ENTRY_POINTS: dict = {}
 without further intruders): every other argument's type is fixed by :func:`fly`."""
 
 SPECIALISE_AFTER = 3 * 10**8
-"""A law flies through the kernel that every law shares (its step called through a pointer) until its
-batches in this process reach this many encounter-steps (rows x control periods, against one intruder
-or several; rows whose switch can never turn on, an unavoided arm's, do not count: no bearing reaches
-the law there, and campaigns coast them in 3-4 holds); from then on through a kernel specialised to
-it, its command inlined: 12-15 ns less per step, 5-8 s to compile once per law (then loaded from
-numba's cache). The encounter-steps bound the holds flown (coasting and the early stop skip many), so
-by the threshold the shared kernel has cost about as much extra as half a compilation. Both kernels
-give the same bits (docs/performance.md, "One kernel for every law")."""
+"""A law whose specialised kernel is not at hand (compiled in this process or in numba's cache) flies
+through the kernel that every law shares (its step called through a pointer) until its batches in this
+process reach this many encounter-steps (rows x control periods, against one intruder or several; rows
+whose switch can never turn on, an unavoided arm's, do not count: no bearing reaches the law there, and
+campaigns coast them in 3-4 holds); from then on through a kernel specialised to it, its command
+inlined: 12-15 ns less per step, 5-8 s to compile once per law (then loaded from numba's cache). The
+encounter-steps bound the holds flown (coasting and the early stop skip many), so by the threshold the
+shared kernel has cost about as much extra as half a compilation. Both kernels give the same bits
+(docs/performance.md, "One kernel for every law")."""
 
 KERNELS = ("auto", "shared", "specialised")
 """What :func:`fly` may fly a batch through."""
 
 _FLOWN: dict = {}
 """Encounter-steps flown in this process by (law key, without further intruders)."""
+
+_AT_HAND: dict = {}
+"""Whether numba's cache held the kernel specialised to a law when this process first asked, by (law key,
+without further intruders)."""
 
 CHUNKS_PER_THREAD = 8
 """A batch is cut into about this many slices per thread, taken by whichever thread is free."""
@@ -162,8 +167,9 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
         Record every encounter's time series at the control rate (memory: N (n_steps + 1) 22 floats).
     kernel : {"auto", "shared", "specialised"}
         The compiled kernel to fly: the one every law shares, one specialised to the batch's law, or
-        (auto) the shared one until the law has flown :data:`SPECIALISE_AFTER` encounter-steps with its
-        switch able to turn on in this process. The bits are the same.
+        (auto) the specialised one where it is compiled in this process or in numba's cache, else the
+        shared one until the law has flown :data:`SPECIALISE_AFTER` encounter-steps with its switch able
+        to turn on in this process. The bits are the same.
 
     Returns
     -------
@@ -184,7 +190,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
     which = (batch.law.key, batch.intruders is None)
     _FLOWN[which] = _FLOWN.get(which, 0) + int(np.count_nonzero(batch.switch[:, SWITCH.mode] != NEVER)) * batch.n_steps
     arguments = _kernel_arguments(batch, record)
-    specialised = kernel == "specialised" or (kernel == "auto" and _FLOWN[which] >= SPECIALISE_AFTER)
+    specialised = kernel == "specialised" or (kernel == "auto" and (_FLOWN[which] >= SPECIALISE_AFTER or _specialised_at_hand(batch, arguments)))
     entry, law = compiled_kernel(batch, specialised, arguments)
     try:
         _fly_slices(entry, law, arguments, n, threads)
@@ -197,6 +203,16 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
         _raise_from_the_law(batch, record, threads)
     *_, records, summaries, finals, distances = arguments
     return Flown(summaries, finals, records if record else None, distances)
+
+
+def _specialised_at_hand(batch: Batch, arguments: tuple) -> bool:
+    """Whether the kernel specialised to ``batch``'s law is compiled in this process or in numba's cache
+    (the paper law's ships with the package): then it is flown at once, since loading it costs what
+    loading the shared one does. numba's cache is asked once per law in a process."""
+    which = (batch.law.key, batch.intruders is None)
+    if which not in _AT_HAND:
+        _AT_HAND[which] = entry_at_hand(simulate_batch, *law_arguments(batch.law.key, True), *arguments, literal_first=True)
+    return which in _ENTRY_POINTS or _AT_HAND[which]
 
 
 def _raise_from_the_law(batch: Batch, record: bool, threads: int) -> NoReturn:
