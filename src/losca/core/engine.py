@@ -881,21 +881,34 @@ def _fly_row(law, rule, memory0, j, x0, run, uav, obstacle, sw, sen, params, sch
     memory = law_memory(law, memory0)
     depth = queue_depth(sen_j, run_j[RUN.dt])
     queue = np.empty((3, depth))
-    if intruders is None:
-        simulate_kernel(
-            law, rule, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], None, queue,
-            n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j],
-        )  # fmt: skip
-    else:
+    further_state, distances_j = further_row(intruders, j, x0, seeds, switch0, memory, depth, distances)
+    simulate_kernel(
+        law, rule, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j], further_state,
+        queue, n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances_j,
+    )  # fmt: skip
+
+
+def further_row(intruders, j, x0, seeds, switch0, memory, depth, distances):
+    """Row ``j``'s further intruders' state (:func:`further_start`; None without further intruders) and its
+    row of ``distances`` (the obstacle's and its intruders', NaN written past its count)."""
+
+
+@overload(further_row, inline="always")
+def _further_row(intruders, j, x0, seeds, switch0, memory, depth, distances):
+    # Chosen by the type of ``intruders``, so that one call of simulate_kernel is typed: numba prunes an
+    # ``intruders is None`` branch only where intruders is None, and the several-intruder kernel compiled
+    # simulate_kernel for one intruder too (4 s of its 14-16).
+    if isinstance(intruders, types.NoneType):
+        return lambda intruders, j, x0, seeds, switch0, memory, depth, distances: (None, distances[j])
+
+    def among(intruders, j, x0, seeds, switch0, memory, depth, distances):
         count = 0
         while count < intruders.shape[1] and intruders[j, count, INTRUDER.x] == intruders[j, count, INTRUDER.x]:
             count += 1
         distances[j, count + 1 :] = np.nan
-        further_state = further_start(intruders[j, :count], x0[j, STATE.x_r], x0[j, STATE.y_r], seeds[j], switch0[j], memory, depth)
-        simulate_kernel(
-            law, rule, x0[j], run_j, uav_j, obstacle_j, sw_j, sen_j, params_j, memory, schedule_t[j], schedule_w[j], track[j],
-            further_state, queue, n_steps, switch0[j], seeds[j], records[j], summaries[j], finals[j], distances[j, : count + 1],
-        )  # fmt: skip
+        return further_start(intruders[j, :count], x0[j, STATE.x_r], x0[j, STATE.y_r], seeds[j], switch0[j], memory, depth), distances[j, : count + 1]
+
+    return among
 
 
 @njit(cache=True, nogil=True)
