@@ -263,7 +263,8 @@ def _argument_types(args: tuple, literal_first: bool) -> tuple:
 def entry_at_hand(dispatcher, *args, literal_first: bool = False) -> bool:
     """Whether :func:`compiled_entry` would find ``dispatcher``'s entry point for ``args`` compiled in this
     process or in numba's on-disk cache (its index, read without loading the code), so that it need not
-    compile. Where numba's cache is off or its index cannot be read, only this process's overloads count."""
+    compile. Where numba's cache is off, or its index (numba's own, unversioned interface) cannot be read
+    this way, only this process's overloads count: the answer is then no, never a wrong kernel."""
     wanted = _argument_types(args, literal_first)
     if any(tuple(signature) == wanted for signature in dispatcher.overloads):
         return True
@@ -272,7 +273,7 @@ def entry_at_hand(dispatcher, *args, literal_first: bool = False) -> bool:
         if not cache._enabled:
             return False
         return cache._index_key(wanted, dispatcher.targetctx.codegen()) in cache._cache_file._load_index()
-    except (AttributeError, OSError, EOFError, pickle.UnpicklingError):
+    except (AttributeError, TypeError, OSError, EOFError, pickle.UnpicklingError):
         return False
 
 
