@@ -14,6 +14,19 @@ from losca.flight.sim import simulate  # noqa: E402
 from losca.sixdof import JSBSimAircraft, fly_sixdof, steady_turn_error  # noqa: E402
 
 
+def test_jsbsims_banner_is_kept_out_of_our_output(capfd):
+    """JSBSim 1.3 prints its banner through Python's sys.stdout, older ones through the C++ stream: under
+    ``_quiet`` neither reaches stdout, in a new process or where sys.stdout is redirected."""
+    from losca.sixdof import _quiet
+
+    print("before", flush=True)
+    with _quiet():
+        print("through sys.stdout")
+        os.write(1, b"through the file descriptor\n")
+    print("after")
+    assert capfd.readouterr().out == "before\nafter\n"
+
+
 def test_steady_turn_rate_tracking_within_5_percent(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for rate in (0.05, 0.2, -0.1):

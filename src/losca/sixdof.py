@@ -16,10 +16,11 @@ JSBSim's frame: heading clockwise from north; ours counter-clockwise from east (
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import sys
-from contextlib import contextmanager
+from contextlib import contextmanager, redirect_stdout
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -66,13 +67,16 @@ def _jsbsim():
 
 @contextmanager
 def _quiet():
-    """JSBSim prints a banner on stdout at construction: keep our output clean."""
+    """JSBSim prints a banner at its first construction in a process, through Python's ``sys.stdout``
+    (its default logger) or, in older versions, C++'s: keep our output clean, including where
+    ``sys.stdout`` is not the process's (``losca.cli.main`` called from Python, a notebook)."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with redirect_stdout(io.StringIO()):
+            yield
     finally:
         os.dup2(saved, 1)
         os.close(devnull)
