@@ -291,7 +291,7 @@ def run_bench(n_batch: int = 400, n_campaign: int = 20_000, seed: int = 0) -> di
 
     # A 10^6 campaign flies the kernel specialised to its law, from its first encounter where numba's cache
     # holds it and else after its first 2 x 10^4 (flight.engine.SPECIALISE_AFTER): the projection times that
-    # one, which fly takes at once once it is compiled in the process.
+    # one, compiled (or loaded) here so that fly takes it from the first encounter.
     flight_engine.compiled_kernel(batch, specialised=True)
     with tempfile.TemporaryDirectory() as folder:
         plan = plan_campaign(spec, n_campaign, seed)
