@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize
@@ -54,12 +55,19 @@ class DesignResult:
         }
 
 
+@lru_cache(maxsize=4096)
+def _probe(base: CertificateInputs, mode: str, k: float, dd: float, lv_frac: float) -> Certificate:
+    """The certificate at the largest c_d (16) allows, which fixes c_d's scale and lambda_v (the grid's
+    c_d fractions share it)."""
+    return certify(replace(base, k=k, dd=dd, cd=None, lambda_v=None, lambda_v_divisor=2.0 / lv_frac), mode)
+
+
 def _candidate(base: CertificateInputs, mode: str, objective: str, k: float, dd: float, cd_frac: float, lv_frac: float):
     """Certificate of one design point, and its objective (None when infeasible)."""
     if not (0.0 < cd_frac < 1.0 and 0.0 < lv_frac < 1.0 and k > 0 and dd > 0):
         return None, None
     try:
-        probe = certify(replace(base, k=k, dd=dd, cd=None, lambda_v=None, lambda_v_divisor=2.0 / lv_frac), mode)
+        probe = _probe(base, mode, float(k), float(dd), float(lv_frac))
         cert = certify(replace(base, k=k, dd=dd, cd=cd_frac * probe.c_d_max, lambda_v=probe.lambda_v), mode)
     except ParameterError:
         return None, None

@@ -72,16 +72,8 @@ def _set_matrices(cert: Certificate) -> tuple[float, float, float, float, bool]:
     return float(P[0, 0]), float(P[0, 1]), float(P[1, 1]), float(cert.level), cert.mode == "paper"
 
 
-def boundary_max_rate(
-    cert: Certificate,
-    obstacle_speed: float,
-    turn_rate_max: float,
-    grid: tuple[int, int, int] = (181, 121, 5),
-    refine: int = 8,
-    uav_speeds: tuple[float, float] | None = None,
-) -> tuple[float, list[tuple[float, tuple]]]:
-    """Largest rate on the set boundary for V_o in [0, obstacle_speed] and V_r in ``uav_speeds``
-    (default [V_r,min, V_r,max]); also the refined local maxima."""
+def _searches(cert: Certificate, obstacle_speed: float, turn_rate_max: float, grid, refine: int, uav_speeds):
+    """The grid's best cells, best first, and a function that refines one of them to a local maximum."""
     c = cert.inputs
     v_lo, v_hi = (c.vr_min, c.vr_max) if uav_speeds is None else uav_speeds
     p11, p12, p22, level, ball = _set_matrices(cert)
@@ -92,7 +84,6 @@ def boundary_max_rate(
     v_os = np.array(sorted({0.0, float(obstacle_speed)}))
     rates = np.array(sorted({-c.btr, c.btr}))
     args = (p11, p12, p22, level, ball, c.dd, c.k, turn_rate_max)
-    # Coarse pass per (v_o, omega_tr) corner, then refinement from the best grid cells.
     starts = []
     for v_o in v_os:
         for w in rates:
@@ -100,21 +91,44 @@ def boundary_max_rate(
                 best, arg = grid_max_rate(theta_block, phis, speeds, np.array([v_o]), np.array([w]), *args)
                 starts.append((best, arg))
     starts.sort(key=lambda item: -item[0])
-    maxima = []
-    for best, (theta, phi, v_r, v_o, w) in starts[: 2 * refine]:
 
-        def negative(z, v_o=v_o, w=w):
+    def refined(start) -> tuple[float, tuple]:
+        best, (theta, phi, v_r, v_o, w) = start
+
+        def negative(z):
             return -boundary_rate(z[0], z[1], z[2], v_o, w, *args)[0]
 
         result = minimize(
             negative, x0=[theta, phi, v_r], method="L-BFGS-B",
             bounds=[(1e-9, math.pi - 1e-9), (-math.pi - 0.1, math.pi + 0.1), (v_lo, v_hi)],
         )  # fmt: skip
-        value = max(best, -float(result.fun))
         point = tuple(result.x) if -result.fun >= best else (theta, phi, v_r)
-        maxima.append((value, (*point, v_o, w)))
-    maxima.sort(key=lambda item: -item[0])
+        return max(best, -float(result.fun)), (*point, v_o, w)
+
+    return starts[: 2 * refine], refined
+
+
+def boundary_max_rate(
+    cert: Certificate,
+    obstacle_speed: float,
+    turn_rate_max: float,
+    grid: tuple[int, int, int] = (181, 121, 5),
+    refine: int = 8,
+    uav_speeds: tuple[float, float] | None = None,
+) -> tuple[float, list[tuple[float, tuple]]]:
+    """Largest rate on the set boundary for V_o in [0, obstacle_speed] and V_r in ``uav_speeds``
+    (default [V_r,min, V_r,max]); also the refined local maxima. A coarse grid per (V_o, omega_tr)
+    corner, then bounded local optimisation from the ``2 refine`` best grid cells."""
+    starts, refined = _searches(cert, obstacle_speed, turn_rate_max, grid, refine, uav_speeds)
+    maxima = sorted((refined(start) for start in starts), key=lambda item: -item[0])
     return maxima[0][0], maxima
+
+
+def _decreases_on_boundary(cert: Certificate, obstacle_speed: float, turn_rate_max: float, grid, uav_speeds, refine: int = 8) -> bool:
+    """Whether :func:`boundary_max_rate` is < 0, stopping at the first grid cell or refined maximum
+    that is not (a maximum is never below its start, so the answer is the same)."""
+    starts, refined = _searches(cert, obstacle_speed, turn_rate_max, grid, refine, uav_speeds)
+    return starts[0][0] < 0 and all(refined(start)[0] < 0 for start in starts)
 
 
 def falsify(
@@ -168,7 +182,7 @@ def _largest_invariant_speed(cert, turn_rate_max, grid, tolerance, uav_speeds, s
     None when the set is not invariant even for a static obstacle."""
 
     def invariant(v_o: float) -> bool:
-        return boundary_max_rate(cert, v_o, turn_rate_max, grid, uav_speeds=uav_speeds)[0] < 0
+        return _decreases_on_boundary(cert, v_o, turn_rate_max, grid, uav_speeds)
 
     if not invariant(0.0):
         return None
