@@ -45,6 +45,43 @@ def losca_cli(*args, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(["losca", *map(str, args)], code, stdout.getvalue(), stderr.getvalue())
 
 
+NEW_PROCESS = """
+import contextlib, io, json, sys
+from losca.cli import main
+answers = []
+for args in json.loads(sys.argv[1]):
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(args)
+    answers.append([code, stdout.getvalue(), stderr.getvalue()])
+sys.stdout.write(json.dumps(answers))
+"""
+
+
+def losca_cli_in_a_new_process(*commands, env=None, cwd=None) -> list[subprocess.CompletedProcess]:
+    """Each of ``commands`` (argument lists) through ``losca.cli.main``, one after the other in one new
+    interpreter with environment ``env`` in ``cwd``: for tests whose point is what a new process finds
+    (an entry point, a missing extra), at one interpreter's start for all of them."""
+    import json
+    import sys
+
+    lists = [[str(arg) for arg in args] for args in commands]
+    proc = subprocess.run([sys.executable, "-c", NEW_PROCESS, json.dumps(lists)], capture_output=True, text=True, env=env, cwd=cwd)
+    if proc.returncode != 0:
+        raise AssertionError(f"the new process failed ({proc.returncode}): {proc.stderr}")
+    return [subprocess.CompletedProcess(["losca", *args], code, out, err) for args, (code, out, err) in zip(lists, json.loads(proc.stdout))]
+
+
+@pytest.fixture(scope="session")
+def short_reproduction(tmp_path_factory):
+    """``losca reproduce --horizon-cap 60``'s folder and stdout, once per test process (tests/test_cli.py
+    reads it, tests/test_report.py adds its report.html)."""
+    out = tmp_path_factory.mktemp("reproduce")
+    proc = losca_cli("reproduce", "--out", str(out), "--horizon-cap", "60", cwd=out)
+    assert proc.returncode == 0, proc.stderr
+    return out, proc.stdout
+
+
 @pytest.fixture(scope="session")
 def scenario1():
     return load_scenario("paper-scenario-1-v1")

@@ -70,14 +70,6 @@ def test_scenarios_lists_builtins(tmp_path):
     assert "paper-scenario-1-v1" in proc.stdout and "paper-scenario-2-v1" in proc.stdout
 
 
-@pytest.fixture(scope="module")
-def short_reproduction(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    proc = losca_cli("reproduce", "--out", str(out), "--horizon-cap", "60", cwd=out)
-    assert proc.returncode == 0, proc.stderr
-    return out, proc.stdout
-
-
 def test_reproduce_writes_figures_summary_and_claims(short_reproduction):
     out, stdout = short_reproduction
     names = {p.name for p in out.iterdir()}

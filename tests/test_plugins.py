@@ -3,8 +3,6 @@ run, campaign and compare, and bit for bit the same as the built-in law they rep
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +16,7 @@ from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, s
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
-from tests.conftest import losca_cli
+from tests.conftest import losca_cli, losca_cli_in_a_new_process
 from tests.plugin_law import ABEAM, HARD_OVER_SUM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,29 +87,23 @@ def _plugin_environment(tmp_path):
 
 
 def test_entry_point_law_reaches_the_cli(tmp_path):
-    env = _plugin_environment(tmp_path)
-    laws = subprocess.run([sys.executable, "-m", "losca", "laws", "--json"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    spec = tmp_path / "abeam.toml"
+    spec.write_text(_builtin_files("campaigns")["straight-line-v1"].read_text().replace('law = "paper"\nparams = { k = 1.1 }', 'law = "abeam"\nparams = { k = 1.0 }').replace('id = "straight-line-v1"', 'id = "abeam-v1"'))
+    laws, run, compare, campaign = losca_cli_in_a_new_process(
+        ["laws", "--json"],
+        ["run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--law", "abeam:offset=2.0", "--out", "r", "--json"],
+        ["compare", "straight-line-v1", "--laws", "paper,abeam", "--n", "200", "--out", "c", "--json"],
+        ["campaign", spec, "--n", "200", "--out", "k", "--json"],
+        env=_plugin_environment(tmp_path), cwd=tmp_path,
+    )  # fmt: skip
     assert laws.returncode == 0, laws.stderr
     assert json.loads(laws.stdout)["abeam"]["params"]["offset"]["unit"] == "rad"
-    run = subprocess.run(
-        [sys.executable, "-m", "losca", "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--law", "abeam:offset=2.0", "--out", "r", "--json"],
-        capture_output=True, text=True, env=env, cwd=tmp_path,
-    )  # fmt: skip
     assert run.returncode == 0, run.stderr
     summary = json.loads(run.stdout)
     expected = simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0, law="abeam:offset=2.0")
     assert summary["law"] == "abeam:offset=2" and summary["min_distance"] == expected.min_distance
-    compare = subprocess.run(
-        [sys.executable, "-m", "losca", "compare", "straight-line-v1", "--laws", "paper,abeam", "--n", "200", "--out", "c", "--json"],
-        capture_output=True, text=True, env=env, cwd=tmp_path,
-    )  # fmt: skip
     assert compare.returncode == 0, compare.stderr
     assert set(json.loads(compare.stdout)) == {"paper", "abeam"}
-    spec = tmp_path / "abeam.toml"
-    spec.write_text(_builtin_files("campaigns")["straight-line-v1"].read_text().replace('law = "paper"\nparams = { k = 1.1 }', 'law = "abeam"\nparams = { k = 1.0 }').replace('id = "straight-line-v1"', 'id = "abeam-v1"'))
-    campaign = subprocess.run(
-        [sys.executable, "-m", "losca", "campaign", str(spec), "--n", "200", "--out", "k", "--json"], capture_output=True, text=True, env=env, cwd=tmp_path
-    )
     assert campaign.returncode == 0, campaign.stderr
     assert json.loads(campaign.stdout)["encounters"] == 200
 

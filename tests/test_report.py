@@ -12,23 +12,23 @@ DRIVER = shutil.which("chromedriver")
 
 
 @pytest.fixture(scope="module")
-def folders(tmp_path_factory):
+def folders(tmp_path_factory, short_reproduction):
     root = tmp_path_factory.mktemp("reports")
     commands = {
-        "reproduce": ["reproduce", "--out", root / "reproduce", "--horizon-cap", "60"],
         "campaign": ["campaign", "straight-line-v1", "--n", "400", "--seed", "3", "--out", root / "campaign"],
         "compare": ["compare", "straight-line-v1", "--laws", "paper,biased,mvp", "--n", "300", "--out", root / "compare"],
     }
     for args in commands.values():
         assert main([str(a) for a in args]) == 0
-    for name in commands:
-        assert main(["report", str(root / name)]) == 0
-    return root
+    found = {"reproduce": short_reproduction[0], **{name: root / name for name in commands}}
+    for folder in found.values():
+        assert main(["report", str(folder)]) == 0
+    return found
 
 
 def test_reports_are_self_contained(folders):
     for name in ("reproduce", "campaign", "compare"):
-        page = (folders / name / "report.html").read_text()
+        page = (folders[name] / "report.html").read_text()
         after_library = page.split("</script>", 1)[1]
         assert "<script src=" not in page and 'href="http' not in after_library and "cdn.plot.ly" not in after_library
         assert "Run and versions" in page and "losca" in page
@@ -54,15 +54,15 @@ def test_reports_render_in_a_real_browser(folders):
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(DRIVER), options=options)
     try:
-        campaign = json.loads((folders / "campaign" / "summary.json").read_text())
-        compare = json.loads((folders / "compare" / "compare.json").read_text())
+        campaign = json.loads((folders["campaign"] / "summary.json").read_text())
+        compare = json.loads((folders["compare"] / "compare.json").read_text())
         expected = {
             "reproduce": ["Claims table", "paper-scenario-1-v1"],
             "campaign": [f"{campaign['risk_ratio']:.4g}", "straight-line-v1"],
             "compare": [f"{compare['laws']['biased']['risk_ratio']:.4g}", "mvp"],
         }
         for name, numbers in expected.items():
-            driver.get((folders / name / "report.html").as_uri())
+            driver.get((folders[name] / "report.html").as_uri())
             plots = driver.find_elements(By.CSS_SELECTOR, "div.plot > div")
             assert plots, name
             rendered = driver.execute_script("return Array.from(document.querySelectorAll('.js-plotly-plot')).map(p => p.querySelectorAll('.main-svg').length)")

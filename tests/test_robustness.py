@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from losca.cli import main
 from losca.core.geometry import wrap_angle
 from losca.scenarios import _builtin_files
+from tests.conftest import losca_cli_in_a_new_process
 
 SCENARIO = tomllib.loads(_builtin_files()["paper-scenario-1-v1"].read_text())
 SCENARIO["simulation"]["horizon"] = 60.0  # detection at 33 s: every part flies, in a fifth of the steps
@@ -267,17 +268,19 @@ def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
         "sys.meta_path.insert(0, Block())\n"
     )
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocker), os.environ.get("PYTHONPATH", "")])}
-
-    def cli(*args):
-        return subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, env=env, cwd=tmp_path)
-
-    assert cli("run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json").returncode == 0
-    assert cli("certify", "--json").returncode == 0
-    for args, extra in ((["reproduce", "--out", "r"], "plots"), (["run", "paper-scenario-1-v1", "--format", "parquet", "--out", "p"], "parquet"),
-                        (["campaign", "straight-line-v1", "--n", "10", "--out", "c"], "parquet")):  # fmt: skip
-        proc = cli(*args)
+    refused = {"r": "plots", "p": "parquet", "c": "parquet"}
+    run, certify, *answers = losca_cli_in_a_new_process(
+        ["run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json"],
+        ["certify", "--json"],
+        ["reproduce", "--out", "r"],
+        ["run", "paper-scenario-1-v1", "--format", "parquet", "--out", "p"],
+        ["campaign", "straight-line-v1", "--n", "10", "--out", "c"],
+        env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0 and certify.returncode == 0, run.stderr + certify.stderr
+    for proc, (out, extra) in zip(answers, refused.items()):
         assert proc.returncode == 2 and f"pip install 'losca[{extra}]'" in proc.stderr, proc.stderr
-        assert not (tmp_path / args[-1]).exists()
+        assert not (tmp_path / out).exists()
 
 
 def test_help_shows_units_choices_and_the_version(capsys):
