@@ -136,6 +136,20 @@ def test_falsification_bound_at_the_nominal_speed_is_tight():
     assert boundary_max_rate(cert, 0.0, 0.2)[1][0][1][2] > 28.0  # ... at the fast end of the speed range
 
 
+def test_the_bisections_early_answer_is_the_full_searchs():
+    """The bisection for the largest invariant V_o stops its search at the first point that does not
+    decrease; it must answer as the full search does. On a coarse grid at the nominal V_r the answer
+    turns at about 1.96 m/s, where the grid's cells alone turn only at 3.93 m/s: at 2.5 m/s only the
+    refinement finds the rate >= 0. Over [V_r,min, V_r,max] even a static obstacle breaks the set."""
+    from losca.theory.falsify import _decreases_on_boundary, _searches
+
+    cert, nominal, coarse = certify(CertificateInputs(), "strict"), (23.0, 23.0), (11, 9, 2)
+    for speed, uav_speeds, invariant in ((1.9, nominal, True), (2.5, nominal, False), (4.5, nominal, False), (0.0, None, False)):
+        assert (boundary_max_rate(cert, speed, 0.2, coarse, uav_speeds=uav_speeds)[0] < 0) is invariant
+        assert _decreases_on_boundary(cert, speed, 0.2, coarse, uav_speeds) is invariant, (speed, uav_speeds)
+    assert _searches(cert, 2.5, 0.2, coarse, 8, nominal)[0][0][0] < 0  # the grid alone would say invariant
+
+
 def test_design_optimum_passes_every_condition():
     inputs = CertificateInputs(eta0=0.2, detection_radius=1155.0)
     for mode in ("paper", "strict"):
