@@ -102,6 +102,15 @@ class AutopilotGains:
     turn_i: float = 0.2  # course-rate integral: corrects the coordinated-turn bank for the achieved rate
 
 
+READS = (
+    "velocities/vt-fps", "attitude/phi-rad", "velocities/p-rad_sec", "aero/beta-rad", "position/h-sl-ft", "velocities/h-dot-fps",
+    "attitude/theta-rad", "velocities/q-rad_sec", "velocities/v-north-fps", "velocities/v-east-fps", "position/lat-geod-deg", "position/long-gc-deg",
+)  # fmt: skip
+WRITES = ("fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm", "fcs/elevator-cmd-norm", "fcs/throttle-cmd-norm")
+"""The JSBSim properties read and written at every frame, through property nodes looked up once
+(a lookup by name each time cost about a tenth of the 6-DOF run)."""
+
+
 class JSBSimAircraft:
     """One JSBSim aircraft trimmed in level flight, steered by turn-rate commands.
 
@@ -139,6 +148,10 @@ class JSBSimAircraft:
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_elevator = fdm["fcs/elevator-cmd-norm"]
         self.trim_pitch = fdm["attitude/theta-rad"]
+        node = fdm.get_property_manager().get_node
+        (self._vt, self._phi, self._p, self._beta, self._h, self._h_dot, self._theta, self._q,
+         self._v_north, self._v_east, self._lat, self._lon) = (node(name).get_double_value for name in READS)  # fmt: skip
+        self._aileron, self._rudder, self._elevator, self._throttle = (node(name).set_double_value for name in WRITES)
         self.bank_integral = 0.0
         self.speed_integral = 0.0
         self.turn_integral = 0.0
@@ -155,52 +168,53 @@ class JSBSimAircraft:
 
         Not the body's yaw angle, which sideslip and the Dutch roll move away from the direction of flight.
         """
-        f = self.fdm
-        return math.atan2(f["velocities/v-north-fps"], f["velocities/v-east-fps"])
+        return math.atan2(self._v_north(), self._v_east())
 
     def state(self) -> tuple[float, float, float, float]:
         """(x [m] east, y [m] north, course [rad] ccw from east, true airspeed [m/s])."""
-        f = self.fdm
-        y = math.radians(f["position/lat-geod-deg"] - self.lat0) * EARTH_RADIUS
-        x = math.radians(f["position/long-gc-deg"] - self.lon0) * EARTH_RADIUS * math.cos(math.radians(self.lat0))
-        return x, y, self.course(), f["velocities/vt-fps"] * FT
+        y = math.radians(self._lat() - self.lat0) * EARTH_RADIUS
+        x = math.radians(self._lon() - self.lon0) * EARTH_RADIUS * math.cos(math.radians(self.lat0))
+        return x, y, self.course(), self._vt() * FT
 
     def turn_rate(self) -> float:
         """Achieved turn rate: the course's rate over the last JSBSim frame, ccw positive [rad/s]."""
         return self.course_rate
 
     def bank(self) -> float:
-        return self.fdm["attitude/phi-rad"]
+        return self._phi()
 
     def step(self, turn_rate_command: float, speed_command: float, duration: float) -> None:
         """Hold the commands for ``duration`` [s] through the inner loop (JSBSim's frames at ``dt``)."""
-        f, g = self.fdm, self.gains
-        for _ in range(max(1, round(duration / self.dt))):
-            v = max(f["velocities/vt-fps"] * FT, 1.0)
-            self.turn_integral = max(-0.1, min(0.1, self.turn_integral + (turn_rate_command - self.turn_rate()) * self.dt))
+        g, dt, run = self.gains, self.dt, self.fdm.run
+        vt, phi, p, beta, h_sl, h_dot, theta, q = self._vt, self._phi, self._p, self._beta, self._h, self._h_dot, self._theta, self._q
+        aileron_cmd, rudder_cmd, elevator_cmd, throttle_cmd = self._aileron, self._rudder, self._elevator, self._throttle
+        for _ in range(max(1, round(duration / dt))):
+            v = max(vt() * FT, 1.0)
+            self.turn_integral = max(-0.1, min(0.1, self.turn_integral + (turn_rate_command - self.course_rate) * dt))
             wanted = turn_rate_command + g.turn_i * self.turn_integral
             # Our turn rate is ccw; JSBSim's bank is right-wing-down positive (a clockwise turn).
             bank_cmd = max(-g.bank_limit, min(g.bank_limit, math.atan(-v * wanted / G)))
             self.bank_command = bank_cmd
-            error = bank_cmd - f["attitude/phi-rad"]
-            self.bank_integral = max(-0.5, min(0.5, self.bank_integral + error * self.dt))
-            aileron = g.bank_p * error + g.bank_i * self.bank_integral - g.roll_rate_d * f["velocities/p-rad_sec"]
-            rudder = -g.yaw_damper * f["aero/beta-rad"]
-            h = f["position/h-sl-ft"] * FT
-            climb = f["velocities/h-dot-fps"] * FT
+            bank = phi()
+            error = bank_cmd - bank
+            self.bank_integral = max(-0.5, min(0.5, self.bank_integral + error * dt))
+            aileron = g.bank_p * error + g.bank_i * self.bank_integral - g.roll_rate_d * p()
+            rudder = -g.yaw_damper * beta()
+            h = h_sl() * FT
+            climb = h_dot() * FT
             pitch_cmd = self.trim_pitch + max(-g.pitch_limit, min(g.pitch_limit, g.altitude_p * (self.altitude - h) - g.climb_d * climb))
-            pitch_cmd += abs(math.sin(f["attitude/phi-rad"])) * 0.05  # a little back-pressure in the turn
-            elevator = self.trim_elevator - (g.pitch_p * (pitch_cmd - f["attitude/theta-rad"]) - g.pitch_rate_d * f["velocities/q-rad_sec"])
+            pitch_cmd += abs(math.sin(bank)) * 0.05  # a little back-pressure in the turn
+            elevator = self.trim_elevator - (g.pitch_p * (pitch_cmd - theta()) - g.pitch_rate_d * q())
             speed_error = speed_command - v
-            self.speed_integral = max(-5.0, min(5.0, self.speed_integral + speed_error * self.dt))
+            self.speed_integral = max(-5.0, min(5.0, self.speed_integral + speed_error * dt))
             throttle = self.trim_throttle + g.speed_p * speed_error + g.speed_i * self.speed_integral
-            f["fcs/aileron-cmd-norm"] = max(-1.0, min(1.0, aileron))
-            f["fcs/rudder-cmd-norm"] = max(-1.0, min(1.0, rudder))
-            f["fcs/elevator-cmd-norm"] = max(-1.0, min(1.0, elevator))
-            f["fcs/throttle-cmd-norm"] = max(0.0, min(1.0, throttle))
+            aileron_cmd(max(-1.0, min(1.0, aileron)))
+            rudder_cmd(max(-1.0, min(1.0, rudder)))
+            elevator_cmd(max(-1.0, min(1.0, elevator)))
+            throttle_cmd(max(0.0, min(1.0, throttle)))
             before = self.course()
-            f.run()
-            self.course_rate = wrap_angle(self.course() - before) / self.dt
+            run()
+            self.course_rate = wrap_angle(self.course() - before) / dt
 
 
 def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0,
@@ -393,16 +407,18 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
     sensing, rng, threat, on = SENSOR_MEMORY, np.uint64(row.seeds[0]), THREAT_MEMORY, 0.0
     uses_bearing = sw[SWITCH.mode] != NEVER
     scheduled = obstacle[OBSTACLE.kind] == OBSTACLE_TURN_SCHEDULE
+    schedule_t, schedule_w = row.schedule_t[0], row.schedule_w[0]
+    x_r, y_r, psi_r, x_o, y_o, psi_o, x_vt, y_vt, psi_vt = s.x_r, s.y_r, s.psi_r, s.x_o, s.y_o, s.psi_o, s.x_vt, s.y_vt, s.psi_vt
     rows = []
     step = None
     for i in range(row.n_steps + 1):
         t = i * dt
-        x[s.x_r], x[s.y_r], x[s.psi_r], v_true = craft.state()
-        d = math.hypot(x[s.x_o] - x[s.x_r], x[s.y_o] - x[s.y_r])
-        sensing, rng, bearing, stamp, _ = sense(t, dt, x[s.x_r], x[s.y_r], x[s.psi_r], x[s.x_o], x[s.y_o], d, 0.0, uses_bearing, sen, ideal, sensing, rng, *queues)
+        x[x_r], x[y_r], x[psi_r], v_true = craft.state()
+        d = math.hypot(x[x_o] - x[x_r], x[y_o] - x[y_r])
+        sensing, rng, bearing, stamp, _ = sense(t, dt, x[x_r], x[y_r], x[psi_r], x[x_o], x[y_o], d, 0.0, uses_bearing, sen, ideal, sensing, rng, *queues)
         rng = np.uint64(rng)  # numba hands a uint64 back as a Python int
         state = tuple(x)
-        rate = scheduled_rate(t, row.schedule_t[0], row.schedule_w[0])
+        rate = scheduled_rate(t, schedule_t, schedule_w)
         v_r, omega_tr = task_command(state, uav)
         v_o, omega_o = obstacle_command(state, obstacle, rate)
         arguments = (law, t, state, v_r, v_o, bearing, stamp, on, memory, threat, params, sw, omega_max)
@@ -419,19 +435,19 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         except CommandNaNError:
             raise LoscaError(f"law {row.law.label!r} commanded a turn rate of NaN at t = {t:g} s of the 6-DOF run") from None
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
-        rows.append((t, *x[:3], v_true, x[s.x_o], x[s.y_o], x[s.psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))
+        rows.append((t, *x[:3], v_true, x[x_o], x[y_o], x[psi_o], d, omega_r, craft.course_rate, craft.bank(), omega_ca, on))
         if i == row.n_steps:
             break
         craft.step(omega_r, v_r, dt)
         if scheduled:
-            x[s.x_o], x[s.y_o], x[s.psi_o], _, _ = obstacle_hold(
-                x[s.x_o], x[s.y_o], x[s.psi_o], math.cos(x[s.psi_o]), math.sin(x[s.psi_o]), v_o, omega_o, t, dt, row.schedule_t[0], row.schedule_w[0]
+            x[x_o], x[y_o], x[psi_o], _, _ = obstacle_hold(
+                x[x_o], x[y_o], x[psi_o], math.cos(x[psi_o]), math.sin(x[psi_o]), v_o, omega_o, t, dt, schedule_t, schedule_w
             )
         else:
-            x[s.x_o], x[s.y_o], x[s.psi_o] = propagate_arc(x[s.x_o], x[s.y_o], x[s.psi_o], v_o, omega_o, dt)
-        x[s.psi_o] = wrap_angle(x[s.psi_o])
+            x[x_o], x[y_o], x[psi_o] = propagate_arc(x[x_o], x[y_o], x[psi_o], v_o, omega_o, dt)
+        x[psi_o] = wrap_angle(x[psi_o])
         if virtual_target:
-            x[s.x_vt], x[s.y_vt], x[s.psi_vt] = propagate_arc(x[s.x_vt], x[s.y_vt], x[s.psi_vt], uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)
+            x[x_vt], x[y_vt], x[psi_vt] = propagate_arc(x[x_vt], x[y_vt], x[psi_vt], uav[UAV.vt_speed], uav[UAV.vt_turn_rate], dt)
     names = ("t", "x_r", "y_r", "psi_r", "v_r", "x_o", "y_o", "psi_o", "d", "omega_cmd", "omega", "bank", "omega_ca", "switch")
     table = np.array(rows)
     data = {name: table[:, k] for k, name in enumerate(names)}
