@@ -44,27 +44,26 @@ PAPER_AGAIN = Law(
 
 
 @njit(cache=True)
-def raising_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
-    """A law with a bug: it raises once it is switched on past ``t_fail``."""
-    (t_fail,) = params
+def faulty_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """A law with a bug once it is switched on past ``t_fail``: it raises, or (``fault`` = nan) commands NaN.
+    One law for both faults, so that the tests compile one kernel specialised to it, not two."""
+    fault, t_fail = params
     if active != 0.0 and t > t_fail:
-        raise ValueError("tests-raising: switched on past t_fail")
+        if fault == 1.0:
+            return math.nan, memory
+        raise ValueError("tests-faulty: switched on past t_fail")
     return 0.0, memory
 
 
-RAISING = Law(
-    "tests-raising", raising_command, description="raises once switched on past t_fail",
-    params={"t_fail": Param(40.0, 0.0, 1e4, "s", "when it starts raising")},
+FAULTY = Law(
+    "tests-faulty", faulty_command, description="raises (or commands NaN) once switched on past t_fail",
+    params={
+        "fault": Param("raise", choices=("raise", "nan"), doc="what it does past t_fail"),
+        "t_fail": Param(40.0, 0.0, 1e4, "s", "when the fault starts"),
+    },
 )  # fmt: skip
-
-
-@njit(cache=True)
-def nan_command(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
-    """A law with a bug: NaN once switched on (0 before, when the kernels discard its command anyway)."""
-    return math.nan if active != 0.0 else 0.0, memory
-
-
-NAN_WHEN_ON = Law("tests-nan", nan_command, description="NaN once switched on")
+NAN = "tests-faulty:fault=nan:t_fail=0"
+"""The faulty law commanding NaN from its first step switched on."""
 
 
 @njit(cache=True)

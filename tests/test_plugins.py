@@ -10,14 +10,14 @@ import pytest
 from numba import njit
 
 import losca
-from losca import Law, Param, ScenarioError, load_scenario, make_law, register_law, simulate
+from losca import Law, Param, ScenarioError, load_scenario, make_law, parse_law, register_law, simulate
 from losca.core.engine import RECORD_COLUMNS, SUMMARY
 from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.evaluation.compare import compare_laws
 from losca.evaluation.encounters import campaign_from_dict, load_campaign_spec
 from losca.scenarios import _builtin_files
 from tests.conftest import losca_cli, losca_cli_in_a_new_process
-from tests.plugin_law import ABEAM, HARD_OVER_SUM, NAN_WHEN_ON, PAPER_AGAIN, RAISING
+from tests.plugin_law import ABEAM, FAULTY, HARD_OVER_SUM, NAN, PAPER_AGAIN
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -131,13 +131,13 @@ def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1
     from losca.flight.lowering import lower_scenario
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    register_law(RAISING)
-    failing = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-raising")
+    register_law(FAULTY)
+    failing = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty")
     batch = failing.rows(np.zeros(3, dtype=int))
     for kernel in ("shared", "specialised"):
-        with pytest.raises(ValueError, match="^tests-raising: switched on past t_fail$"):
+        with pytest.raises(ValueError, match="^tests-faulty: switched on past t_fail$"):
             fly(batch, threads, kernel=kernel)
-    late = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-raising:t_fail=1e4"), threads, kernel="shared")
+    late = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty:t_fail=1e4"), threads, kernel="shared")
     unavoided = fly(lower_scenario(scenario1, obstacle_speed=18.0, avoidance=False), threads)
     assert late.summaries[0, SUMMARY.steps_on] > 0  # switched on, never failing: a zero command, the nominal path (stepped, not coasted)
     assert late.distances[0] == pytest.approx(unavoided.distances[0], rel=1e-12)
@@ -156,18 +156,18 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
     from losca.seeds import generator
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    register_law(NAN_WHEN_ON)
-    refused = r"^law 'tests-nan' commanded a turn rate of NaN while switched on; its command must return a number \[rad/s\]$"
-    batch = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-nan")
+    register_law(FAULTY)
+    refused = r"^law 'tests-faulty:fault=nan:t_fail=0' commanded a turn rate of NaN while switched on; its command must return a number \[rad/s\]$"
+    batch = lower_scenario(scenario1, obstacle_speed=18.0, law=NAN)
     for kernel in ("shared", "specialised"):
         with pytest.raises(losca.LoscaError, match=refused):
             fly(batch, 1, kernel=kernel)
     spec = load_campaign_spec("multi-intruder-v1")
-    several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 4), avoidance=True).with_law(make_law("tests-nan"))
+    several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 4), avoidance=True).with_law(parse_law(NAN))
     with pytest.raises(losca.LoscaError, match=refused):
         fly(several, 2, kernel="shared")
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "paper-scenario-1-v1", "--law", "tests-nan", "--out", "nan"]) == 2
+    assert main(["run", "paper-scenario-1-v1", "--law", NAN, "--out", "nan"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
 
 

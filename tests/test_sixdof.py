@@ -122,18 +122,17 @@ def test_sixdof_flies_a_noisy_sensor_and_another_law(tmp_path, monkeypatch):
 def test_sixdof_names_a_law_that_raises_or_commands_nan(tmp_path, monkeypatch, capfd):
     import losca.flight.laws as registry
     from losca import LoscaError, register_law
-    from tests.plugin_law import NAN_WHEN_ON, RAISING
+    from tests.plugin_law import FAULTY, NAN
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    register_law(RAISING)
-    register_law(NAN_WHEN_ON)
+    register_law(FAULTY)
     scenario = load_scenario("paper-scenario-1-v1")
     short = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"horizon": 60.0})})
-    with pytest.raises(LoscaError, match=r"^law 'tests-raising:t_fail=35': its command raised an exception at t = 35.01 s of the 6-DOF run"):
-        fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="tests-raising:t_fail=35"))
-    with pytest.raises(LoscaError, match=r"^law 'tests-nan' commanded a turn rate of NaN at t = 33 s of the 6-DOF run$"):
-        fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="tests-nan"))
+    with pytest.raises(LoscaError, match=r"^law 'tests-faulty:t_fail=35': its command raised an exception at t = 35.01 s of the 6-DOF run"):
+        fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law="tests-faulty:t_fail=35"))
+    with pytest.raises(LoscaError, match=r"^law 'tests-faulty:fault=nan:t_fail=0' commanded a turn rate of NaN at t = 33 s of the 6-DOF run$"):
+        fly_sixdof(lower_scenario(short, obstacle_speed=18.0, law=NAN))
     assert capfd.readouterr().err == ""
 
 
