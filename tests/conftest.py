@@ -1,7 +1,9 @@
 import contextlib
 import io
+import json
 import os
 import subprocess
+import sys
 
 import pytest
 from hypothesis import settings
@@ -62,9 +64,6 @@ def losca_cli_in_a_new_process(*commands, env=None, cwd=None) -> list[subprocess
     """Each of ``commands`` (argument lists) through ``losca.cli.main``, one after the other in one new
     interpreter with environment ``env`` in ``cwd``: for tests whose point is what a new process finds
     (an entry point, a missing extra), at one interpreter's start for all of them."""
-    import json
-    import sys
-
     lists = [[str(arg) for arg in args] for args in commands]
     proc = subprocess.run([sys.executable, "-c", NEW_PROCESS, json.dumps(lists)], capture_output=True, text=True, env=env, cwd=cwd)
     if proc.returncode != 0:

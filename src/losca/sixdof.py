@@ -435,7 +435,7 @@ def fly_sixdof(batch: Batch, aircraft: str = "J3Cub", gains: AutopilotGains = Au
         except CommandNaNError:
             raise LoscaError(f"law {row.law.label!r} commanded a turn rate of NaN at t = {t:g} s of the 6-DOF run") from None
         omega_r = saturate(omega_tr + omega_ca, -omega_max, omega_max)
-        rows.append((t, *x[:3], v_true, x[x_o], x[y_o], x[psi_o], d, omega_r, craft.course_rate, craft.bank(), omega_ca, on))
+        rows.append((t, *x[:3], v_true, x[x_o], x[y_o], x[psi_o], d, omega_r, craft.turn_rate(), craft.bank(), omega_ca, on))
         if i == row.n_steps:
             break
         craft.step(omega_r, v_r, dt)
