@@ -208,11 +208,14 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
 def _specialised_at_hand(batch: Batch, arguments: tuple) -> bool:
     """Whether the kernel specialised to ``batch``'s law is compiled in this process or in numba's cache
     (the paper law's ships with the package): then it is flown at once, since loading it costs what
-    loading the shared one does. numba's cache is asked once per law in a process."""
+    loading the shared one does. numba's cache is asked once per law in a process, and not where the
+    kernel is compiled here already."""
     which = (batch.law.key, batch.intruders is None)
+    if which in _ENTRY_POINTS:
+        return True
     if which not in _AT_HAND:
         _AT_HAND[which] = entry_at_hand(simulate_batch, *law_arguments(batch.law.key, True), *arguments, literal_first=True)
-    return which in _ENTRY_POINTS or _AT_HAND[which]
+    return _AT_HAND[which]
 
 
 def _raise_from_the_law(batch: Batch, record: bool, threads: int) -> NoReturn:
