@@ -396,3 +396,20 @@ def test_a_batch_the_kernel_would_read_out_of_bounds_is_refused(name, wrong):
 
     with pytest.raises(ParameterError, match=rf"batch\.{name} must"):
         fly(replace(lower_scenario("paper-scenario-1-v1"), **{name: wrong}))
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["certify", "--cd", "nan"], "--cd must be a finite number in [1e-09, 10] (got 'nan')"),
+        (["run", "paper-scenario-1-v1", "--obstacle-speed", "NaN"], "--obstacle-speed must be a finite number in [0, 1000] (got 'NaN')"),
+        (["campaign", "straight-line-v1", "--n", "3", "--max-risk-ratio=nan"], "--max-risk-ratio must be a finite number >= 0 (got 'nan')"),
+        (["certify", "--cd", "20"], "--cd must be less than or equal to 10 (got '20')"),
+    ],
+)
+def test_a_nan_option_is_named_as_not_a_number(tmp_path, capsys, monkeypatch, args, message):
+    """A NaN fails every range check; the line says what is wrong with it, not that it exceeds the upper bound."""
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _cli(capsys, *args)
+    assert code == 2 and err == f"error: {message}\n"
+    assert not any(tmp_path.iterdir())

@@ -3,6 +3,7 @@ written when a command refuses its input."""
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from contextlib import contextmanager
@@ -857,7 +858,18 @@ def _usage_message(exc, args: list[str]) -> str:
             value = args[i + 1]
         elif arg.startswith(f"{opt}="):
             value = arg.split("=", 1)[1]
+    if value is not None and _is_nan(value):
+        low, high = getattr(param, "min", None), getattr(param, "max", None)
+        if low is not None or high is not None:
+            constraint = "must be a finite number" + (f" in [{low:g}, {high:g}]" if low is not None and high is not None else f" {'>=' if high is None else '<='} {low if high is None else high:g}")
     return f"{opt} {constraint}" + (f" (got {value!r})" if value is not None else "")
+
+
+def _is_nan(text: str) -> bool:
+    try:
+        return math.isnan(float(text))
+    except ValueError:
+        return False
 
 
 def main(argv: list[str] | None = None) -> int:
