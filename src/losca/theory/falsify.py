@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize
@@ -47,7 +48,7 @@ class Falsification:
     certificate: Certificate
     claimed_obstacle_speed: float
     max_rate: float
-    counterexamples: list[Counterexample]
+    counterexamples: tuple[Counterexample, ...]
     numerical_obstacle_speed_max: float | None
     numerical_obstacle_speed_max_nominal_vr: float | None
     turn_rate_max: float
@@ -157,6 +158,13 @@ def falsify(
     claimed = cert.obstacle_speed_max if claimed_obstacle_speed is None else float(claimed_obstacle_speed)
     if not claimed >= 0 or not math.isfinite(claimed):
         raise ParameterError(f"claimed_obstacle_speed must be a finite number >= 0 (got {claimed!r})")
+    return _falsified(cert.inputs, mode, claimed, float(turn_rate_max), tuple(grid), float(tolerance))
+
+
+@lru_cache(maxsize=32)
+def _falsified(inputs: CertificateInputs, mode: str, claimed: float, turn_rate_max: float, grid: tuple[int, int, int], tolerance: float) -> Falsification:
+    """:func:`falsify` on checked arguments, once per process for each (``losca envelope`` asks twice)."""
+    cert = certify(inputs, mode)
     top, maxima = boundary_max_rate(cert, claimed, turn_rate_max, grid)
     counterexamples = []
     seen = set()
@@ -174,7 +182,7 @@ def falsify(
 
     full = _largest_invariant_speed(cert, turn_rate_max, grid, tolerance, None, claimed)
     nominal = _largest_invariant_speed(cert, turn_rate_max, grid, tolerance, (cert.inputs.vr, cert.inputs.vr), claimed)
-    return Falsification(mode, cert, claimed, top, counterexamples, full, nominal, turn_rate_max, grid)
+    return Falsification(mode, cert, claimed, top, tuple(counterexamples), full, nominal, turn_rate_max, grid)
 
 
 def _largest_invariant_speed(cert, turn_rate_max, grid, tolerance, uav_speeds, start) -> float | None:
