@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from losca import ParameterError
 from losca.theory.certificate import CertificateInputs, certify, lyapunov_matrices
 from losca.theory.design import design_search
-from losca.theory.envelope import REGIONS, compute_envelope
+from losca.theory.envelope import REGIONS, compute_envelope, empirical_worst_case
 from losca.theory.falsify import boundary_max_rate, falsify
 from tests.conftest import losca_cli
 
@@ -178,6 +178,17 @@ def test_envelope_regions():
     assert env.regions["paper"][1, 0] and not env.regions["paper"][1, 2]
     assert env.regions["empirical"][2, 0] and not env.regions["empirical"][2, 3]
     assert np.all(np.diff(env.worst_min_distance[:, 0]) > 0)  # detecting a static obstacle earlier helps
+
+
+def test_a_cells_worst_distance_does_not_depend_on_the_rest_of_the_grid():
+    """R = 5000 m, V_o = 4 m/s: the closest approach of its worst heading comes after the horizon its own
+    CPA times would give, so flown alone to a horizon taken from its grid it reported 3752 m against
+    3513 m beside a 24 m/s cell."""
+    radii, speeds = np.array([5000.0]), np.array([4.0, 24.0])
+    together = empirical_worst_case(radii, speeds, headings=8)
+    alone = empirical_worst_case(radii, speeds[:1], headings=8)
+    assert alone[0, 0] == together[0, 0]
+    assert 3400.0 < alone[0, 0] < 3600.0
 
 
 def test_cli_strict_side_by_side_json():

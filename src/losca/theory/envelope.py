@@ -32,6 +32,14 @@ __all__ = ["REGIONS", "Envelope", "compute_envelope", "empirical_speed_limit", "
 REGIONS = ("paper", "strict", "numerical", "empirical")
 CHUNK = 2_000
 """Encounters flown between two progress reports."""
+LEAD_MAX = 3000.0
+"""The latest CPA an encounter is placed at [s]."""
+HORIZON = LEAD_MAX + 120.0
+"""Every encounter's horizon [s], whatever the grid (the early stop ends most flights long before it). A
+horizon taken from the grid (its latest CPA plus 120 s) made a cell's result depend on the other cells
+asked for: R = 5000 m, V_o = 4 m/s, the worst of 8 headings came out 3752 m alone and 3513 m beside a
+24 m/s cell, whose CPA at LEAD_MAX set the longer horizon (that heading's closest approach comes late).
+The default grids reach LEAD_MAX, so their results are the same as before."""
 
 
 @dataclass(frozen=True)
@@ -93,9 +101,8 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
     rr, vv, hh = np.meshgrid(radii, speeds, rel, indexing="ij")
     closing = np.hypot(vv * np.cos(hh) - uav_speed, vv * np.sin(hh))
     lead = np.where(closing > 1e-6, 1.2 * rr / np.maximum(closing, 1e-6) + 20.0, 60.0)
-    tcpa = np.minimum(lead, 3000.0)
-    horizon = float(math.ceil(tcpa.max() + 120.0))
-    spec = _encounter_spec(horizon)
+    tcpa = np.minimum(lead, LEAD_MAX)
+    spec = _encounter_spec(HORIZON)
     n = rr.size
     draws = EncounterDraws(
         index=np.arange(n, dtype=np.int64),
