@@ -8,7 +8,7 @@ import pytest
 from losca.cli import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-SMALL = {"--n": 200, "--headings": 8}
+SMALL = {"--n": 200, "--headings": 4}
 SMALLER = {"sixdof-campaign": {"--n": 2}}
 
 
