@@ -858,10 +858,9 @@ def _usage_message(exc, args: list[str]) -> str:
             value = args[i + 1]
         elif arg.startswith(f"{opt}="):
             value = arg.split("=", 1)[1]
-    if value is not None and _is_nan(value):
-        low, high = getattr(param, "min", None), getattr(param, "max", None)
-        if low is not None or high is not None:
-            constraint = "must be a finite number" + (f" in [{low:g}, {high:g}]" if low is not None and high is not None else f" {'>=' if high is None else '<='} {low if high is None else high:g}")
+    low, high = getattr(param, "min", None), getattr(param, "max", None)
+    if value is not None and _is_nan(value) and (low is not None or high is not None):
+        constraint = f"must be a finite number {_range_text(low, high)}"
     return f"{opt} {constraint}" + (f" (got {value!r})" if value is not None else "")
 
 
@@ -870,6 +869,12 @@ def _is_nan(text: str) -> bool:
         return math.isnan(float(text))
     except ValueError:
         return False
+
+
+def _range_text(low: float | None, high: float | None) -> str:
+    if low is not None and high is not None:
+        return f"in [{low:g}, {high:g}]"
+    return f">= {low:g}" if low is not None else f"<= {high:g}"
 
 
 def main(argv: list[str] | None = None) -> int:
