@@ -244,6 +244,8 @@ def test_smoke_campaign_cli(tmp_path):
         ({"avoidance.law": "magic"}, "unknown law 'magic'"),
         ({"avoidance.sensor": "radar"}, "unknown sensor profile 'radar'"),
         ({"avoidance.colour": "red"}, "avoidance.colour: unknown key"),
+        ({"encounter.detection_range": {"kind": "uniform", "low": 500.0, "high": 2000.0, "extra": 1}}, r"^spec\.toml: encounter\.detection_range\.extra: unknown key"),
+        ({"encounter.miss_distance": {"kind": "constant", "value": "a"}}, r"^spec\.toml: encounter\.miss_distance\.value must be a valid number"),
         ({"simulation.control_rate": float("nan")}, "simulation.control_rate must be a finite number"),
         ({"shard_size": 0}, "shard_size must be greater than or equal to 1"),
     ],

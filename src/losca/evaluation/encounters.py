@@ -160,13 +160,15 @@ class Bins(Spec):
 
 
 def _encounter_kind(value) -> str:
+    """The union's tag; capitalised, like a class name, so that an error's key path (``spec._location``) leaves it out."""
     if isinstance(value, dict):
-        return "model" if "model" in value else "cpa"
-    return "model" if isinstance(value, ModelEncounterSpec) else "cpa"
+        return "ModelEncounterSpec" if "model" in value else "EncounterSpec"
+    return "ModelEncounterSpec" if isinstance(value, ModelEncounterSpec) else "EncounterSpec"
 
 
 Encounters = Annotated[
-    Union[Annotated[EncounterSpec, Tag("cpa")], Annotated[ModelEncounterSpec, Tag("model")]], Discriminator(_encounter_kind)
+    Union[Annotated[EncounterSpec, Tag("EncounterSpec")], Annotated[ModelEncounterSpec, Tag("ModelEncounterSpec")]],
+    Discriminator(_encounter_kind),
 ]
 
 
