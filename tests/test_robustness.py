@@ -253,21 +253,26 @@ def test_memory_is_estimated_before_recording(capsys, tmp_path):
     assert code == 2 and "GiB (limit 2 GiB)" in err and not (tmp_path / "o").exists()
 
 
-def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
-    probe = "import sys, losca; print(sorted(m for m in ('scipy.optimize', 'numba', 'pyarrow', 'matplotlib') if m in sys.modules))"
-    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
-    assert loaded == "[]"
+def _without(tmp_path, *packages) -> dict:
+    """An environment in which importing any of ``packages`` fails, as where the extra is not installed."""
     blocker = tmp_path / "block"
     blocker.mkdir()
     (blocker / "sitecustomize.py").write_text(
         "import sys\n"
         "class Block:\n"
         "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name.split('.')[0] in ('pyarrow', 'matplotlib', 'plotly', 'dask', 'distributed', 'jsbsim'):\n"
+        f"        if name.split('.')[0] in {packages!r}:\n"
         "            raise ImportError(name)\n"
         "sys.meta_path.insert(0, Block())\n"
     )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocker), os.environ.get("PYTHONPATH", "")])}
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocker), os.environ.get("PYTHONPATH", "")])}
+
+
+def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
+    probe = "import sys, losca; print(sorted(m for m in ('scipy.optimize', 'numba', 'pyarrow', 'matplotlib') if m in sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]"
+    env = _without(tmp_path, "pyarrow", "matplotlib", "plotly", "dask", "distributed", "jsbsim")
     refused = {"r": "plots", "p": "parquet", "c": "parquet"}
     run, certify, *answers = losca_cli_in_a_new_process(
         ["run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", "o", "--json"],
@@ -281,6 +286,25 @@ def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
     for proc, (out, extra) in zip(answers, refused.items()):
         assert proc.returncode == 2 and f"pip install 'losca[{extra}]'" in proc.stderr, proc.stderr
         assert not (tmp_path / out).exists()
+
+
+def test_campaign_and_compare_without_figures_need_no_matplotlib(tmp_path):
+    drawn, refused, bare, compared = losca_cli_in_a_new_process(
+        ["campaign", "straight-line-v1", "--n", "30", "--seed", "2", "--out", "c", "--no-figures", "--json"],
+        ["campaign", "straight-line-v1", "--n", "30", "--out", "r"],
+        ["compare", "straight-line-v1", "--laws", "paper", "--n", "30", "--out", "k"],
+        ["compare", "straight-line-v1", "--laws", "paper", "--n", "30", "--out", "k", "--no-figures"],
+        env=_without(tmp_path, "matplotlib"), cwd=tmp_path,
+    )  # fmt: skip
+    assert drawn.returncode == 0, drawn.stderr
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["campaign.json", "shards", "summary.json", "tables.md"]
+    assert json.loads(drawn.stdout) == json.loads((tmp_path / "c" / "summary.json").read_text())
+    for proc in (refused, bare):
+        assert proc.returncode == 2 and "pip install 'losca[plots]'" in proc.stderr and "--no-figures" in proc.stderr, proc.stderr
+    assert not (tmp_path / "r").exists()
+    assert compared.returncode == 0, compared.stderr
+    assert sorted(p.name for p in (tmp_path / "k").iterdir()) == ["compare.json", "compare.md"]
+    assert "wrote k/compare.json, k/compare.md" in compared.stdout.replace("\n", "")
 
 
 def test_help_shows_units_choices_and_the_version(capsys):

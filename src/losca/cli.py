@@ -377,6 +377,7 @@ def campaign(
     force: bool = typer.Option(False, "--force", help="Start afresh in an --out that holds a campaign or other files."),
     max_risk_ratio: Optional[float] = typer.Option(None, "--max-risk-ratio", min=0.0, help="Risk ratio that --fail-on-violation tests."),
     fail_on_violation: bool = typer.Option(False, "--fail-on-violation", help="Exit 1 when the risk ratio exceeds --max-risk-ratio."),
+    figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures; --no-figures writes the tables and JSON only (no [plots] extra needed)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
 ) -> None:
     """Risk ratio of a law over many paired encounters, in resumable Parquet shards."""
@@ -388,14 +389,15 @@ def campaign(
         raise LoscaError("--fail-on-violation needs --max-risk-ratio (the risk ratio a campaign may not exceed)")
     plan = plan_campaign(load_campaign_spec(spec), n, seed)
     require("pyarrow", "campaign shards")
-    require("matplotlib", "campaign figures")
+    if figures:
+        require("matplotlib", "campaign figures", "or pass --no-figures")
     folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
     start = time.perf_counter()
     with _progress(plan.spec.id, plan.n, as_json) as advance:
         result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, force=force, progress=lambda done, total: advance(done))
     from .report.campaign_report import write_report
 
-    files = _written(lambda: write_report(result), folder)
+    files = _written(lambda: write_report(result, figures), folder)
     wall = time.perf_counter() - start
     if as_json:
         _print_json(result.summary)
@@ -560,6 +562,7 @@ def compare(
     seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign)."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/compare-<id>-<sensor>)."),
     force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures; --no-figures writes the tables and JSON only (no [plots] extra needed)."),
     as_json: bool = typer.Option(False, "--json", help="Print law -> summary as JSON."),
 ) -> None:
     """Fly every law on the same draws: risk ratio with CI, induced NMACs, time in avoidance, deviation."""
@@ -570,7 +573,8 @@ def compare(
     from .flight.sensors import sensor_profile
     from .jsonio import write_json
 
-    require("matplotlib", "the Pareto figure")
+    if figures:
+        require("matplotlib", "the Pareto figure", "or pass --no-figures")
     campaign_spec = load_campaign_spec(spec)
     chosen = parse_laws(laws_text)
     sensor_spec = sensor_profile(sensor.value) if sensor is not None else campaign_spec.avoidance.sensor_spec
@@ -579,20 +583,23 @@ def compare(
         results = compare_laws(campaign_spec, chosen, sensor_spec, n, seed, progress=advance)
     data = {r.law: r.summary for r in results}
     text = compare_markdown(campaign_spec, sensor_spec.name, n, seed, results)
-    from .report.plots import compare_pareto
+    files = [folder / "compare.json", folder / "compare.md"] + ([folder / "pareto.png"] if figures else [])
 
     def write():
         folder.mkdir(parents=True, exist_ok=True)
-        write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})
-        (folder / "compare.md").write_text(text + "\n", encoding="utf-8")
-        compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", folder / "pareto.png")
+        write_json(files[0], {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})
+        files[1].write_text(text + "\n", encoding="utf-8")
+        if figures:
+            from .report.plots import compare_pareto
+
+            compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", files[2])
 
     _written(write, folder)
     if as_json:
         _print_json(data)
         return
     typer.echo(text)
-    console.print(f"wrote {folder / 'compare.json'}, {folder / 'compare.md'}, {folder / 'pareto.png'}")
+    console.print(f"wrote {', '.join(str(f) for f in files)}")
 
 
 @app.command()

@@ -19,7 +19,7 @@ EXTRAS = {
 }
 
 
-def require(module: str, purpose: str):
+def require(module: str, purpose: str, instead: str = ""):
     """Import ``module`` or raise a :class:`LoscaError` naming the extra that installs it.
 
     Parameters
@@ -28,6 +28,8 @@ def require(module: str, purpose: str):
         A module of :data:`EXTRAS`.
     purpose : str
         What needs it, for the message ("campaign shards").
+    instead : str, optional
+        A way to do without it, appended to the message ("or pass --no-figures").
 
     Returns
     -------
@@ -37,4 +39,5 @@ def require(module: str, purpose: str):
         return import_module(module)
     except ImportError:
         extra = EXTRAS[module]
-        raise LoscaError(f"{purpose} need the '{extra}' extra: pip install 'losca[{extra}]'") from None
+        alternative = f" ({instead})" if instead else ""
+        raise LoscaError(f"{purpose}: the '{extra}' extra is not installed: pip install 'losca[{extra}]'{alternative}") from None

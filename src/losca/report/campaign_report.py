@@ -5,16 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..evaluation.campaign import CampaignResult, report_markdown
-from . import plots
 
 
-def write_report(result: CampaignResult) -> list[Path]:
+def write_report(result: CampaignResult, figures: bool = True) -> list[Path]:
     """Write tables.md and the figures (risk ratio by speed, minimum-distance CDF) next to summary.json.
 
     Parameters
     ----------
     result : CampaignResult
         A finished campaign.
+    figures : bool
+        Draw the figures (matplotlib); without them only tables.md is written.
 
     Returns
     -------
@@ -24,6 +25,10 @@ def write_report(result: CampaignResult) -> list[Path]:
     out = result.out
     tables = out / "tables.md"
     tables.write_text(report_markdown(result.summary) + "\n", encoding="utf-8")
+    if not figures:
+        return [out / "summary.json", tables]
+    from . import plots
+
     return [
         out / "summary.json",
         tables,
