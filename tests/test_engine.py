@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from losca import simulate
-from losca.core.engine import RECORD_COLUMNS, STATE, SUMMARY
+from losca.core.engine import RECORD_COLUMNS, RUN, STATE, SUMMARY
 from losca.core.kinematics import half_angle_sin_cos, propagate_arc
 from losca.flight.engine import fly
 from losca.flight.lowering import lower_scenario
@@ -270,6 +270,27 @@ def test_the_bench_floor_flies_the_same_encounters_as_the_engine():
     engine = run_batch(batch, 1)
     assert steps == engine.steps.sum() == 40 * 9000
     np.testing.assert_allclose(args[-1], engine.min_distance, rtol=0, atol=1e-6)
+
+
+def test_the_bench_flies_every_step_alike_where_the_obstacle_recedes():
+    """The horizon's exponent on alike steps is that only if every control period is integrated and the
+    range opens at the same rate throughout (so no step can lower the minimum)."""
+    from losca.bench import RECEDING_SPEED, _receding, _stepping
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.seeds import generator
+
+    spec = load_campaign_spec("straight-line-v1")
+    batch = _receding(_stepping(lower(spec, draw_encounters(spec, generator(0, 0), 0, 30), False)))
+    flown = fly(batch, 1)
+
+    def distance(state):
+        return np.hypot(state[:, STATE.x_o] - state[:, STATE.x_r], state[:, STATE.y_o] - state[:, STATE.y_r])
+
+    start = distance(batch.x0)
+    horizon = batch.n_steps * batch.run[0, RUN.dt]
+    assert flown.summaries[:, SUMMARY.holds].sum() == 30 * batch.n_steps
+    np.testing.assert_allclose(flown.summaries[:, SUMMARY.min_distance], start, rtol=1e-12)
+    np.testing.assert_allclose(distance(flown.finals), start + RECEDING_SPEED * horizon, rtol=1e-9)
 
 
 def test_turn_schedules_switch_at_their_exact_instants():

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .core.engine import OBSTACLE, RUN, SUMMARY, UAV
+from .core.engine import OBSTACLE, RUN, STATE, SUMMARY, UAV
 from .core.geometry import HALF_PI, wrap_angle
 from .core.kinematics import half_angle_sin_cos
 from .core.laws import SIDE_FIXED, tangent_step
@@ -211,6 +211,24 @@ def goals(figures: dict) -> list[dict]:
     return out
 
 
+RECEDING_SPEED = 10.0
+"""How fast the obstacles of :func:`_receding` move away from the UAV [m/s]."""
+
+
+def _receding(batch: Batch) -> Batch:
+    """``batch``'s encounters with each obstacle flying straight away from the UAV along the line of
+    sight, :data:`RECEDING_SPEED` faster than the UAV: flown without avoidance, every step of the horizon
+    is alike (both straight, the range opening at a constant rate, the minimum distance the first)."""
+    x0, obstacle = batch.x0.copy(), batch.obstacle.copy()
+    rx, ry = x0[:, STATE.x_o] - x0[:, STATE.x_r], x0[:, STATE.y_o] - x0[:, STATE.y_r]
+    r = np.hypot(rx, ry)
+    v_r, psi_r = batch.uav[:, UAV.speed], x0[:, STATE.psi_r]
+    vx, vy = v_r * np.cos(psi_r) + RECEDING_SPEED * rx / r, v_r * np.sin(psi_r) + RECEDING_SPEED * ry / r
+    x0[:, STATE.psi_o] = np.arctan2(vy, vx)
+    obstacle[:, OBSTACLE.speed] = np.hypot(vx, vy)
+    return replace(batch, x0=x0, obstacle=obstacle)
+
+
 def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     """Exponents of the time against the number of encounters (campaign mode: coasting and the early stop
     on; n and 4n) and against the horizon (stepping, every hold integrated; n / 4 encounters at half and at
@@ -220,7 +238,9 @@ def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     The horizon's steps are not alike: the UAV turns from detection until the obstacle is lost and then
     holds its heading, a straight step is cheaper than a turning one, and a chord that cannot lower the
     minimum distance skips its square root, so the second half of the horizon costs less per step than
-    the first and the exponent falls below 1."""
+    the first and the exponent falls below 1. ``horizon_alike_steps`` is the horizon's exponent where
+    every step is alike: the same n / 4 encounters unavoided, each obstacle receding from the UAV
+    (:func:`_receding`)."""
     spec = load_campaign_spec(SPEC)
     draws = draw_encounters(spec, generator(seed, 0), 0, 4 * n)
     campaign = lower(spec, draws, avoidance=True)
@@ -238,7 +258,9 @@ def scaling_exponents(n: int = 2000, seed: int = 0) -> dict:
     encounters = math.log(ratio(campaign, campaign.rows(slice(0, n)))) / math.log(4.0)
     stepping = _stepping(campaign.rows(slice(0, n // 4)))
     horizon = math.log(ratio(stepping, replace(stepping, n_steps=stepping.n_steps // 2))) / math.log(2.0)
-    return {"encounters": float(encounters), "horizon": float(horizon)}
+    alike = _receding(_stepping(lower(spec, draws, avoidance=False).rows(slice(0, n // 4))))
+    horizon_alike = math.log(ratio(alike, replace(alike, n_steps=alike.n_steps // 2))) / math.log(2.0)
+    return {"encounters": float(encounters), "horizon": float(horizon), "horizon_alike_steps": float(horizon_alike)}
 
 
 def _timed(fn):
