@@ -94,3 +94,26 @@ def test_the_sparse_bootstrap_resamples_like_the_multinomial(monkeypatch):
     for name in ("risk_ratio_ci", "p_nmac_with_ci", "induced_nmac_ci"):
         for a, b in zip(getattr(sparse, name), getattr(dense, name)):
             assert a == pytest.approx(b, rel=0.05), name
+
+
+def test_contributions_added_in_many_parts_group_as_added_at_once():
+    """Shards add their contributions one at a time (merged every CONSOLIDATE_AFTER parts): the groups, in
+    lexicographic order, their counts and the estimate's bits are those of every encounter added at once."""
+    from losca.evaluation.metrics import CONSOLIDATE_AFTER
+
+    rng = np.random.default_rng(11)
+    n = 150 * (CONSOLIDATE_AFTER + 7)
+    weights = np.round(rng.lognormal(0.0, 1.0, n), 1)  # rounded: encounters share contributions across parts
+    flags = [rng.random(n) < p for p in (0.05, 0.2, 0.1, 0.3)]
+    whole, parts = ContributionCounts(), ContributionCounts()
+    whole.add(flags[0], flags[1], weights, flags[2], flags[3])
+    for start in range(0, n, 150):
+        part = slice(start, start + 150)
+        parts.add(flags[0][part], flags[1][part], weights[part], flags[2][part], flags[3][part])
+    rows, counts = parts.groups()
+    assert len(parts.parts) < CONSOLIDATE_AFTER and parts.n == n == counts.sum()
+    assert rows.tobytes() == whole.groups()[0].tobytes() and counts.tobytes() == whole.groups()[1].tobytes()
+    assert [tuple(r) for r in rows.tolist()] == sorted(tuple(r) for r in rows.tolist()) and len(rows) < n
+    a, b = risk_estimate(whole, np.random.default_rng(5), 300), risk_estimate(parts, np.random.default_rng(5), 300)
+    assert a == b and math.isfinite(a.risk_ratio) and a.risk_ratio_ci[0] < a.risk_ratio < a.risk_ratio_ci[1]
+

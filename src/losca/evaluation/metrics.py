@@ -18,7 +18,6 @@ With importance weights the bootstrap resamples encounters, weights and all (the
 from __future__ import annotations
 
 import math
-from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,13 +28,18 @@ CONFIDENCE = 0.95
 N_BOOTSTRAP = 2000
 
 
+CONSOLIDATE_AFTER = 64
+"""Parts a :class:`ContributionCounts` keeps before merging them into one (bounds its memory to the
+distinct contributions)."""
+
+
 @dataclass
 class ContributionCounts:
     """Counts of distinct contributions (w nmac_with, w nmac_without, w, w lowc_with, w lowc_without):
     all a risk estimate needs, in O(groups) memory. Without weights and well clear there are at most
-    four groups; importance weights make every encounter its own group."""
+    four groups; importance weights make every encounter its own group (40 bytes each, in arrays)."""
 
-    counts: Counter = field(default_factory=Counter)
+    parts: list = field(default_factory=list)
     well_clear: bool = False
 
     def add(self, nmac_with, nmac_without, weights, lowc_with=None, lowc_without=None) -> None:
@@ -48,13 +52,24 @@ class ContributionCounts:
             zero if lowc_with is None else w * np.asarray(lowc_with, dtype=float),
             zero if lowc_without is None else w * np.asarray(lowc_without, dtype=float),
         ]  # fmt: skip
-        groups, counts = np.unique(np.column_stack(columns), axis=0, return_counts=True)
-        for row, c in zip(groups.tolist(), counts.tolist()):
-            self.counts[tuple(row)] += c
+        self.parts.append(np.unique(np.column_stack(columns).reshape(-1, 5), axis=0, return_counts=True))
+        if len(self.parts) > CONSOLIDATE_AFTER:
+            self.parts = [self.groups()]
+
+    def groups(self) -> tuple[np.ndarray, np.ndarray]:
+        """The distinct contributions, in lexicographic order (G, 5), and the encounters of each (G,)."""
+        if not self.parts:
+            return np.empty((0, 5)), np.empty(0, dtype=np.int64)
+        if len(self.parts) == 1:
+            return self.parts[0]
+        rows, inverse = np.unique(np.concatenate([g for g, _ in self.parts]), axis=0, return_inverse=True)
+        counts = np.zeros(len(rows), dtype=np.int64)
+        np.add.at(counts, inverse.ravel(), np.concatenate([k for _, k in self.parts]))
+        return rows, counts
 
     @property
     def n(self) -> int:
-        return sum(self.counts.values())
+        return int(sum(int(k.sum()) for _, k in self.parts))
 
 
 def add_binned(groups: list[ContributionCounts], edges, values, weights, flags) -> None:
@@ -132,7 +147,7 @@ def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, values: np.ndar
         if m:
             out[r] = np.bincount(rng.integers(0, n_events, m), minlength=n_events) @ event_rows
         if n - m and quiet_w.size:
-            out[r, 3] += quiet_w[rng.integers(0, quiet_w.size, n - m)].sum()
+            out[r, 3] += quiet_w.take(rng.integers(0, quiet_w.size, n - m)).sum()
     return out
 
 
@@ -149,9 +164,7 @@ def risk_estimate(
 ) -> RiskEstimate:
     """Risk ratios and NMAC (and LoWC) probabilities with percentile-bootstrap intervals from grouped contributions."""
     n = counts.n
-    groups = sorted(counts.counts.items())
-    g = np.array([key for key, _ in groups], dtype=float).reshape(-1, 5)
-    k = np.array([c for _, c in groups], dtype=np.int64)
+    g, k = counts.groups()
     a, b, w, la, lb = g.T
     c = np.where(b == 0.0, a, 0.0)
     lc = np.where(lb == 0.0, la, 0.0)
