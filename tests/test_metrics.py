@@ -117,3 +117,20 @@ def test_contributions_added_in_many_parts_group_as_added_at_once():
     a, b = risk_estimate(whole, np.random.default_rng(5), 300), risk_estimate(parts, np.random.default_rng(5), 300)
     assert a == b and math.isfinite(a.risk_ratio) and a.risk_ratio_ci[0] < a.risk_ratio < a.risk_ratio_ci[1]
 
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_distinct_rows_are_numpys_unique_rows(seed):
+    """Rows grouped by their bytes come out as ``np.unique(axis=0)`` gives them (order and counts), -0.0 with 0.0."""
+    from losca.evaluation.metrics import _distinct
+
+    rng = np.random.default_rng(seed)
+    n = 3000
+    w = np.round(rng.lognormal(0.0, 1.0, n), seed % 3) if seed % 2 else np.ones(n)
+    rows = np.column_stack([w * (rng.random(n) < p) for p in (0.3, 0.3, 1.0, 0.2, 0.5)])
+    rows[rng.random(n) < 0.05, 0] = -0.0
+    expected_rows, expected_counts = np.unique(rows, axis=0, return_counts=True)
+    found_rows, found_counts = _distinct(rows, np.ones(n, dtype=np.int64))
+    np.testing.assert_array_equal(found_rows, expected_rows)
+    np.testing.assert_array_equal(found_counts, expected_counts)
+    assert not np.signbit(found_rows).any()

@@ -52,7 +52,7 @@ class ContributionCounts:
             zero if lowc_with is None else w * np.asarray(lowc_with, dtype=float),
             zero if lowc_without is None else w * np.asarray(lowc_without, dtype=float),
         ]  # fmt: skip
-        self.parts.append(np.unique(np.column_stack(columns).reshape(-1, 5), axis=0, return_counts=True))
+        self.parts.append(_distinct(np.column_stack(columns).reshape(-1, 5), np.ones(len(w), dtype=np.int64)))
         if len(self.parts) > CONSOLIDATE_AFTER:
             self.parts = [self.groups()]
 
@@ -62,14 +62,27 @@ class ContributionCounts:
             return np.empty((0, 5)), np.empty(0, dtype=np.int64)
         if len(self.parts) == 1:
             return self.parts[0]
-        rows, inverse = np.unique(np.concatenate([g for g, _ in self.parts]), axis=0, return_inverse=True)
-        counts = np.zeros(len(rows), dtype=np.int64)
-        np.add.at(counts, inverse.ravel(), np.concatenate([k for _, k in self.parts]))
-        return rows, counts
+        return _distinct(np.concatenate([g for g, _ in self.parts]), np.concatenate([k for _, k in self.parts]))
 
     @property
     def n(self) -> int:
         return int(sum(int(k.sum()) for _, k in self.parts))
+
+
+def _distinct(rows: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct ``rows`` in lexicographic order and the summed ``counts`` of each: what
+    ``np.unique(rows, axis=0)`` gives, found on the rows' bytes (a sort of 40-byte keys rather than of
+    five float fields; the same rows are the same bytes once -0.0 is made 0.0) and then ordered."""
+    rows = np.ascontiguousarray(rows + 0.0)
+    keys = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    distinct = rows[first]
+    order = np.lexsort(distinct.T[::-1])
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    summed = np.zeros(len(order), dtype=np.int64)
+    np.add.at(summed, rank[inverse.ravel()], counts)
+    return distinct[order], summed
 
 
 def add_binned(groups: list[ContributionCounts], edges, values, weights, flags) -> None:
