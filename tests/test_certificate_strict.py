@@ -201,7 +201,7 @@ def test_cli_strict_side_by_side_json():
     assert set(data["side_by_side"]) == {"paper", "strict"}
     assert data["side_by_side"]["paper"]["obstacle_speed_max"] > data["side_by_side"]["strict"]["obstacle_speed_max"]
     bad = losca_cli("certify", "--mode", "loose")
-    assert bad.returncode == 2 and "--mode 'loose' is not one of 'paper', 'strict'" in bad.stderr
+    assert bad.returncode == 2 and "--mode must be one of 'paper', 'strict' (got 'loose')" in bad.stderr
 
 
 def test_cli_falsify_json():

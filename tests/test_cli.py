@@ -60,7 +60,7 @@ def test_run_no_avoidance_parquet(tmp_path):
 
 def test_run_bad_format(tmp_path):
     proc = losca_cli("run", "paper-scenario-1-v1", "--format", "xlsx", cwd=tmp_path)
-    assert proc.returncode == 2 and "--format 'xlsx' is not one of 'csv', 'parquet'" in proc.stderr
+    assert proc.returncode == 2 and "--format must be one of 'csv', 'parquet' (got 'xlsx')" in proc.stderr
     assert list(tmp_path.iterdir()) == []
 
 

@@ -866,6 +866,8 @@ def _usage_message(exc, args: list[str]) -> str:
         elif arg.startswith(f"{opt}="):
             value = arg.split("=", 1)[1]
     low, high = getattr(param, "min", None), getattr(param, "max", None)
+    if value is not None and constraint.startswith(f"{value!r} is not one of "):
+        constraint = "must be one of " + constraint.removeprefix(f"{value!r} is not one of ").rstrip(".")
     if value is not None and _is_nan(value) and (low is not None or high is not None):
         constraint = f"must be a finite number {_range_text(low, high)}"
     return f"{opt} {constraint}" + (f" (got {value!r})" if value is not None else "")
