@@ -13,6 +13,17 @@ def test_held_out_specs_cannot_be_tuned_on():
     assert {"near-miss-v1", "crossing-v1", "mitll-fwse-v1"} <= set(HELD_OUT_SPECS)
 
 
+def test_a_spec_tuned_on_is_not_reported_as_held_out(tmp_path):
+    """Neither by its id nor as a file of the same spec: a held-out figure must come from draws the search did not see."""
+    from losca.scenarios import _builtin_files
+
+    copy = tmp_path / "copy.toml"
+    copy.write_text(_builtin_files("campaigns")["manoeuvring-v1"].read_text())
+    for held_out in (["straight-line-v1"], ["crossing-v1", str(copy)]):
+        with pytest.raises(LoscaError, match=r"^--held-out (straight-line|manoeuvring)-v1 is also a --design spec"):
+            tune("biased", {"beta": (0.2, 1.0)}, ["straight-line-v1", "manoeuvring-v1"], held_out, 10, 2, 0)
+
+
 @pytest.mark.parametrize(
     "items, match",
     [(["gamma=0:1"], "has no parameter 'gamma'"), (["beta=1:0.5"], "LOW must be below HIGH"), (["beta=0:x"], "NAME=LOW:HIGH"), ([], "at least one")],

@@ -649,7 +649,7 @@ def tune(
     law: str = typer.Argument(..., help="The law to tune (see `losca laws`)."),
     design: list[str] = typer.Option(..., "--design", help="A design spec to tune on (repeat for several); held-out specs are refused."),
     param: list[str] = typer.Option(..., "--param", help="NAME=LOW:HIGH, a box side in the parameter's unit (repeat for several)."),
-    held_out: Optional[list[str]] = typer.Option(None, "--held-out", help="A held-out spec to report on (default: near-miss-v1, crossing-v1)."),
+    held_out: Optional[list[str]] = typer.Option(None, "--held-out", help="A held-out spec to report on, not one of the --design specs (default: near-miss-v1, crossing-v1)."),
     n: int = typer.Option(5000, "--n", min=1, max=10**7, help="Paired encounters per spec."),
     points: int = typer.Option(16, "--points", min=1, max=256, help="Candidate points drawn in the box (plus the law's defaults)."),
     seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws and of the candidate points."),

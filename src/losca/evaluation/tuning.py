@@ -132,7 +132,8 @@ def tune(
     box : dict
         Parameter name -> (low, high), in the parameter's unit (:func:`parse_box`).
     design, held_out : list of str
-        Spec ids or paths; a held-out spec (:data:`HELD_OUT_SPECS`) cannot be a design spec.
+        Spec ids or paths; a held-out spec (:data:`HELD_OUT_SPECS`) cannot be a design spec, and no spec
+        can be both (by id, whatever the path).
     n : int
         Paired encounters per spec.
     points : int
@@ -164,6 +165,15 @@ def tune(
         raise ParameterError(f"--design {leaked[0]} is a held-out spec: it is kept for reporting; tune on {', '.join(DESIGN_SPECS)} or your own specs")
     if not design:
         raise ParameterError(f"name at least one --design spec (for example {DESIGN_SPECS[0]})")
+    design_specs = [load_campaign_spec(spec_id) for spec_id in design]
+    held_out_specs = [load_campaign_spec(spec_id) for spec_id in held_out]
+    tuned_on = {spec.id for spec in design_specs}
+    reused = [spec.id for spec in held_out_specs if spec.id in tuned_on]
+    if reused:
+        raise ParameterError(
+            f"--held-out {reused[0]} is also a --design spec: a held-out result must come from encounters the search"
+            " did not see; drop it from one of the two"
+        )
     check_integer("points", points, 1, 256)
     check_integer("n", n, 1)
     rng = generator(seed, TUNE_KEY)
@@ -180,8 +190,7 @@ def tune(
     total = len(design) + len(held_out)
     results: dict[str, dict] = {}
     floors = {}
-    for i, spec_id in enumerate(design):
-        spec = load_campaign_spec(spec_id)
+    for i, spec in enumerate(design_specs):
         out = compare_laws(spec, flown, sensor, n, seed, threads)
         results[spec.id] = {r.law: r.summary for r in out}
         floors[spec.id] = 1.0 / (2.0 * max(results[spec.id][reference.label]["nmac_without"], 1.0))
@@ -207,8 +216,7 @@ def tune(
     report = {}
     judged = [reference, default] + ([candidates[chosen["law"]]] if chosen["law"] != default.label else [])
     judged = list({c.label: c for c in judged}.values())
-    for j, spec_id in enumerate(held_out):
-        spec = load_campaign_spec(spec_id)
+    for j, spec in enumerate(held_out_specs):
         report[spec.id] = {r.law: r.summary for r in compare_laws(spec, judged, sensor, n, seed, threads)}
         if progress:
             progress((len(design) + j + 1) / total)
