@@ -437,3 +437,18 @@ def test_a_nan_option_is_named_as_not_a_number(tmp_path, capsys, monkeypatch, ar
     code, _, err = _cli(capsys, *args)
     assert code == 2 and err == f"error: {message}\n"
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["campaign"], "SPEC is required (see `losca campaign --help`)"),
+        (["tune", "biased", "--param", "beta=0:1"], "--design is required (see `losca tune --help`)"),
+        (["run", "paper-scenario-1-v1", "--sensor", "lidar"], "--sensor must be one of 'ideal', 'camera-good', 'camera-poor' (got 'lidar')"),
+    ],
+)
+def test_a_missing_or_unknown_value_is_one_line_that_says_what_to_give(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _cli(capsys, *args)
+    assert code == 2 and err == f"error: {message}\n"
+    assert not any(tmp_path.iterdir())

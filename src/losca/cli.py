@@ -858,6 +858,10 @@ def _usage_message(exc, args: list[str]) -> str:
     if param is None or not getattr(param, "opts", None):
         return message
     opt = max(param.opts, key=len)
+    if message.startswith(("Missing option", "Missing argument")):
+        what = opt if param.param_type_name == "option" else opt.upper()
+        where = f"`{exc.ctx.command_path} --help`" if getattr(exc, "ctx", None) is not None else "`losca --help`"
+        return f"{what} is required (see {where})"
     constraint = message.split(": ", 1)[1] if message.startswith("Invalid value") and ": " in message else message
     value = None
     for i, arg in enumerate(args):
