@@ -288,20 +288,22 @@ def test_import_stays_light_and_core_install_flies_without_the_extras(tmp_path):
         assert not (tmp_path / out).exists()
 
 
-def test_campaign_and_compare_without_figures_need_no_matplotlib(tmp_path):
-    drawn, refused, bare, compared = losca_cli_in_a_new_process(
+def test_commands_that_draw_figures_need_no_matplotlib_without_them(tmp_path):
+    drawn, *refused, compared = losca_cli_in_a_new_process(
         ["campaign", "straight-line-v1", "--n", "30", "--seed", "2", "--out", "c", "--no-figures", "--json"],
         ["campaign", "straight-line-v1", "--n", "30", "--out", "r"],
         ["compare", "straight-line-v1", "--laws", "paper", "--n", "30", "--out", "k"],
+        ["envelope", "--headings", "4", "--out", "e"],
+        ["sixdof", "paper-scenario-1-v1", "--out", "s"],
         ["compare", "straight-line-v1", "--laws", "paper", "--n", "30", "--out", "k", "--no-figures"],
         env=_without(tmp_path, "matplotlib"), cwd=tmp_path,
     )  # fmt: skip
     assert drawn.returncode == 0, drawn.stderr
     assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["campaign.json", "shards", "summary.json", "tables.md"]
     assert json.loads(drawn.stdout) == json.loads((tmp_path / "c" / "summary.json").read_text())
-    for proc in (refused, bare):
+    for proc in refused:
         assert proc.returncode == 2 and "pip install 'losca[plots]'" in proc.stderr and "--no-figures" in proc.stderr, proc.stderr
-    assert not (tmp_path / "r").exists()
+    assert not any((tmp_path / out).exists() for out in ("r", "e", "s"))
     assert compared.returncode == 0, compared.stderr
     assert sorted(p.name for p in (tmp_path / "k").iterdir()) == ["compare.json", "compare.md"]
     assert "wrote k/compare.json, k/compare.md" in compared.stdout.replace("\n", "")

@@ -56,6 +56,10 @@ class Aircraft(str, Enum):
     c172x = "c172x"
 
 
+_FIGURES = typer.Option(True, "--figures/--no-figures", help="Draw the figures; --no-figures writes the JSON (and tables) only, and needs no [plots] extra.")
+"""The option of every command that draws a figure beside its results (``reproduce`` aside: its figures are the result)."""
+
+
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"losca {__version__}")
@@ -377,7 +381,7 @@ def campaign(
     force: bool = typer.Option(False, "--force", help="Start afresh in an --out that holds a campaign or other files."),
     max_risk_ratio: Optional[float] = typer.Option(None, "--max-risk-ratio", min=0.0, help="Risk ratio that --fail-on-violation tests."),
     fail_on_violation: bool = typer.Option(False, "--fail-on-violation", help="Exit 1 when the risk ratio exceeds --max-risk-ratio."),
-    figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures; --no-figures writes the tables and JSON only (no [plots] extra needed)."),
+    figures: bool = _FIGURES,
     as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
 ) -> None:
     """Risk ratio of a law over many paired encounters, in resumable Parquet shards."""
@@ -490,6 +494,7 @@ def envelope(
     sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Sensor of the empirical region (default: ideal)."),
     out: Path = typer.Option(Path("losca-out/envelope"), help="Output folder."),
     force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    figures: bool = _FIGURES,
     as_json: bool = typer.Option(False, "--json", help="Print the envelope as JSON."),
 ) -> None:
     """Safety envelope over detection radius x obstacle speed: paper, strict, numerical, empirical."""
@@ -499,7 +504,8 @@ def envelope(
     from .theory.envelope import REGIONS, compute_envelope, empirical_speed_limit
     from .theory.falsify import falsify
 
-    require("matplotlib", "the envelope figure")
+    if figures:
+        require("matplotlib", "the envelope figure", "or pass --no-figures")
     chosen, sensor_spec = _law_and_sensor(law, sensor)
     _output_folder(out, force)
     with _progress("envelope", 100, as_json) as advance:
@@ -516,14 +522,17 @@ def envelope(
         limits["empirical"] = empirical_speed_limit(radius, headings=headings, law=chosen, sensor=sensor_spec)
         advance(100)
     data = {**env.to_dict(), "radius": radius, "law": chosen.label if chosen else "paper", "obstacle_speed_limit_at_radius": limits}
-    from .report.plots import envelope_figure
 
     def write():
         out.mkdir(parents=True, exist_ok=True)
-        write_json(out / "envelope.json", data)
-        return envelope_figure(env, out / "envelope.png")
+        written = [write_json(out / "envelope.json", data)]
+        if figures:
+            from .report.plots import envelope_figure
 
-    figure = _written(write, out)
+            written.append(envelope_figure(env, out / "envelope.png"))
+        return written
+
+    files = _written(write, out)
     if as_json:
         _print_json(data)
         return
@@ -534,7 +543,7 @@ def envelope(
     console.print(table)
     for name, value in limits.items():
         console.print(f"largest guaranteed/safe V_o at R = {radius:g} m, {name}: " + ("none" if value is None else f"{value:.4g} m/s"))
-    console.print(f"wrote {out / 'envelope.json'}, {figure}")
+    console.print(f"wrote {', '.join(str(f) for f in files)}")
 
 
 @app.command()
@@ -562,7 +571,7 @@ def compare(
     seed: int = typer.Option(0, "--seed", min=0, max=2**63 - 1, help="Seed of the draws (same as losca campaign)."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/compare-<id>-<sensor>)."),
     force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
-    figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures; --no-figures writes the tables and JSON only (no [plots] extra needed)."),
+    figures: bool = _FIGURES,
     as_json: bool = typer.Option(False, "--json", help="Print law -> summary as JSON."),
 ) -> None:
     """Fly every law on the same draws: risk ratio with CI, induced NMACs, time in avoidance, deviation."""
@@ -707,6 +716,7 @@ def sixdof(
     sensor: Optional[Profile] = typer.Option(None, "--sensor", help="Override the scenario's sensor."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default ./losca-out/sixdof-<id>)."),
     force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
+    figures: bool = _FIGURES,
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ) -> None:
     """Fly a scenario in 6-DOF (JSBSim, inner-loop autopilot) and kinematically, side by side."""
@@ -718,7 +728,8 @@ def sixdof(
     from .sixdof import fly_sixdof, in_run_figures, steady_turn_error
 
     require("jsbsim", "6-DOF runs")
-    require("matplotlib", "the 6-DOF figure")
+    if figures:
+        require("matplotlib", "the 6-DOF figure", "or pass --no-figures")
     spec = load_scenario(scenario)
     chosen, sensor_spec = _law_and_sensor(law, sensor)
     folder = _output_folder(out or Path("losca-out") / f"sixdof-{spec.id}", force)
@@ -741,19 +752,22 @@ def sixdof(
         "max_bank_deg": float(abs(six.data["bank"]).max() * 57.29577951308232),
         "steady_turn_rate_error": steady_turn_error(aircraft.value, speed, 0.1),
     }
-    from .report.plots import sixdof_overlay
 
     def write():
         folder.mkdir(parents=True, exist_ok=True)
-        write_json(folder / "summary.json", summary)
-        return sixdof_overlay(kin, six, spec.safety_distance, folder / "sixdof.png")
+        written = [write_json(folder / "summary.json", summary)]
+        if figures:
+            from .report.plots import sixdof_overlay
 
-    figure = _written(write, folder)
+            written.append(sixdof_overlay(kin, six, spec.safety_distance, folder / "sixdof.png"))
+        return written
+
+    files = _written(write, folder)
     if as_json:
         _print_json(summary)
         return
     _print_mapping(f"{spec.id}: 6-DOF ({aircraft.value}) against kinematic", summary)
-    console.print(f"wrote {folder / 'summary.json'}, {figure}")
+    console.print(f"wrote {', '.join(str(f) for f in files)}")
 
 
 @app.command("sixdof-loop")
