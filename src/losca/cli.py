@@ -592,18 +592,20 @@ def compare(
         results = compare_laws(campaign_spec, chosen, sensor_spec, n, seed, progress=advance)
     data = {r.law: r.summary for r in results}
     text = compare_markdown(campaign_spec, sensor_spec.name, n, seed, results)
-    files = [folder / "compare.json", folder / "compare.md"] + ([folder / "pareto.png"] if figures else [])
 
     def write():
         folder.mkdir(parents=True, exist_ok=True)
-        write_json(files[0], {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})
-        files[1].write_text(text + "\n", encoding="utf-8")
+        written = [write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})]
+        table = folder / "compare.md"
+        table.write_text(text + "\n", encoding="utf-8")
+        written.append(table)
         if figures:
             from .report.plots import compare_pareto
 
-            compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", files[2])
+            written.append(compare_pareto(results, f"{campaign_spec.id}, sensor {sensor_spec.name}", folder / "pareto.png"))
+        return written
 
-    _written(write, folder)
+    files = _written(write, folder)
     if as_json:
         _print_json(data)
         return
