@@ -230,19 +230,90 @@ def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_dir
     np.testing.assert_array_equal(early[~before], waiting[~before])
 
 
+def _benchmark(name):
+    """A script of benchmarks/ as a module."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _turning_encounter(seconds, rate=50.0):
+    """Exact bearings of a straight intruder (1000 m ahead, 100 m left, 60 m/s head-on) from a UAV at 23 m/s
+    turning left at 0.2 rad/s from heading 0, with the UAV's position, velocity and heading at each."""
+    t = np.arange(int(seconds * rate) + 1) / rate
+    psi = 0.2 * t
+    own = np.stack([23.0 / 0.2 * np.sin(psi), 23.0 / 0.2 * (1.0 - np.cos(psi))], axis=1)
+    intruder = np.stack([1000.0 - 60.0 * t, np.full_like(t, 100.0)], axis=1)
+    bearing = np.arctan2(intruder[:, 1] - own[:, 1], intruder[:, 0] - own[:, 0])
+    return t, psi, own, intruder, bearing
+
+
+def test_the_ranging_benchmark_fits_a_straight_intruder_from_bearings_taken_in_a_turn():
+    """`benchmarks/escape_ranging.py`'s LOS-only fit: exact bearings over half a second of the UAV's turn
+    give the intruder's relative position and velocity to a centimetre and a centimetre per second (the
+    normal equations lose about ten digits: the range is observable only through the turn)."""
+    ranging = _benchmark("escape_ranging")
+    t, psi, own, intruder, bearing = _turning_encounter(0.5)
+    normal, rhs = (0.0,) * 10, (0.0,) * 4
+    for k in range(t.size):
+        normal, rhs = ranging.take_in_bearing(normal, rhs, bearing[k], t[k], own[k, 0], own[k, 1])
+    rel_x, rel_y, vx, vy = ranging.fitted_intruder(normal, rhs, 0.0, t[-1], own[-1, 0], own[-1, 1])
+    np.testing.assert_allclose([rel_x, rel_y], intruder[-1] - own[-1], atol=1e-2)
+    np.testing.assert_allclose([vx, vy], [-60.0, 0.0], atol=1e-2)
+
+
+def test_the_ranging_benchmarks_polar_step_moves_a_straight_intruder_exactly():
+    """The modified-polar prediction (bearing, bearing rate, range rate / range, 1 / range) of
+    `benchmarks/escape_ranging.py` agrees with the Cartesian geometry 2 s into the UAV's turn to 1e-12."""
+    ranging = _benchmark("escape_ranging")
+    t, psi, own, intruder, bearing = _turning_encounter(2.0)
+
+    def polar(k):
+        r = intruder[k] - own[k]
+        v = np.array([-60.0, 0.0]) - 23.0 * np.array([np.cos(psi[k]), np.sin(psi[k])])
+        q = r @ r
+        return np.array([np.arctan2(r[1], r[0]), (r[0] * v[1] - r[1] * v[0]) / q, (r @ v) / q, 1.0 / np.sqrt(q)])
+
+    v0, v1 = 23.0 * np.array([np.cos(psi[0]), np.sin(psi[0])]), 23.0 * np.array([np.cos(psi[-1]), np.sin(psi[-1])])
+    moved = own[-1] - own[0]
+    predicted = ranging.polar_step(polar(0), t[-1], v0[0], v0[1], v1[0], v1[1], moved[0], moved[1])
+    np.testing.assert_allclose(predicted, polar(-1), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_the_ranging_benchmarks_plans_on_the_exact_state_at_once_leave_the_hindsight_bound():
+    """With no delay, `plan-after-turn` is the hindsight bound made causal: on 2,000 draws of the design
+    spec it leaves the NMACs the bound leaves, encounter by encounter."""
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.evaluation.hindsight import fly_family
+    from losca.flight.engine import run_batch
+    from losca.flight.laws import make_law, register_law
+    from losca.seeds import generator
+
+    ranging = _benchmark("escape_ranging")
+    register_law(ranging.PLAN_AFTER_TURN, replace=True)
+    spec = load_campaign_spec("fast-traffic-design-v1")
+    draws = draw_encounters(spec, generator(2, 0), 0, 2000)
+    bound = spec.nmac(run_batch(lower(spec, draws, False)))
+    for _, result in fly_family(spec, draws):
+        bound &= spec.nmac(result)
+    planned = spec.nmac(run_batch(lower(spec, draws, True, make_law(ranging.PLAN_AFTER_TURN.name))))
+    assert bound.sum() > 20
+    np.testing.assert_array_equal(planned, bound)
+
+
 @pytest.mark.slow
 def test_escape_table_is_what_the_design_specs_give():
     """`benchmarks/escape_table.py` derives the table on the design specs (from the hindsight bound's
     choices, then with the law in the loop); the law flies exactly that table (about 20 min on 2 cores)."""
-    import importlib.util
-    from pathlib import Path
-
     from losca.flight.laws import register_law
     from losca.laws.escape import TABLE
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "escape_table.py"
-    spec = importlib.util.spec_from_file_location("escape_table", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _benchmark("escape_table")
     register_law(module.ONE_TURN, replace=True)
     assert module.in_loop_table(10000, 1, module.table(5000, 1)) == [(float(d), float(t)) for d, t in TABLE]
