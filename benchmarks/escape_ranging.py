@@ -1,15 +1,16 @@
 """What knowing the intruder's range would be worth to the `escape` law, and what ranging from its own turn gives (a design tool, never a test).
 
-    python benchmarks/escape_ranging.py [--n 5000] [--seed 2] [--sensor ideal]
+    python benchmarks/escape_ranging.py [--n 5000] [--seed 2] [--sensor ideal] [--spec SPEC] [--laws a,b,...]
 
 A LOS-only law cannot know the range from one bearing, but its own turn makes the range observable: the
 bearing's response to the UAV's change of velocity scales with 1 / range. How much would it help? On
-draws of the design spec ``fast-traffic-design-v1`` this flies, beside `escape`:
+draws of the design spec ``fast-traffic-design-v1`` (or ``--spec``) this flies, beside `escape` (or
+``--laws``, as `losca compare` takes them, these among them):
 
 - ``plan-after-escape`` (FULL-INFORMATION): `escape` on the exact bearing for ``delay`` s after the
   switch-on, then the best plan on the exact state: a full-rate turn to either side for 0 s or one of the
   hindsight bound's durations, then the heading reached held, scored by the predicted minimum distance
-  (capped at ``clearance``) over ``horizon`` s of straight intruder flight, re-planned every ``replan`` s
+  (capped at ``clearance``) over ``horizon`` s of straight intruder flight, re-planned every ``every`` s
   and changed only where another plan predicts 10 m more. What knowing the state would add to `escape`
   once the range could be known.
 - ``plan-after-turn`` (FULL-INFORMATION): `escape`'s early turn (``losca.laws.escape.COMMITTED``, begun
@@ -23,8 +24,12 @@ draws of the design spec ``fast-traffic-design-v1`` this flies, beside `escape`:
   tracker that stays stable while the range cannot be seen; prior range ``range_prior``, intruder
   acceleration noise ``accel``) knows the range to ``rho`` (relative, 1 sigma), then the same plans on
   its estimate.
+- ``ranging-gated`` (LOS-only): `escape` as it is until the pseudo-linear fit, by its own residuals,
+  knows the range to ``rho``; then the plans on the fit, and `escape` again from the first bearing
+  that strays from the fit by more than ``outlier`` times the bearings' scatter about it (at least
+  ``FLOOR``): the intruder is not flying straight.
 
-Prints the comparison table (docs/laws.md, "Ranging from the law's own turn").
+Prints the comparison table (docs/laws.md, "What knowing the range would be worth").
 """
 
 from __future__ import annotations
@@ -54,6 +59,12 @@ TURNING = 2.0
 """``direction`` while no plan is flown: `escape` (or its early turn) commands."""
 SAMPLE = 0.25
 """Time step of a plan's predicted minimum distance [s]."""
+STRAYED = 3.0
+"""``direction`` once a bearing has strayed from the fit: `escape` commands from then on."""
+FLOOR = 1e-4
+"""Least scatter of the bearings about the fit [rad] (exact bearings scatter by their rounding)."""
+GATE = 0.1
+"""Time between the questions whether the fit knows the range [s], until it does."""
 ESCAPE_PARAMS = tuple(0.0 if isinstance(p.default, str) else float(p.default) for p in ESCAPE.params.values())  # early = turn: index 0
 ESCAPE_MEMORY = tuple(float(v) for v in ESCAPE.memory.values())
 
@@ -61,19 +72,23 @@ ESCAPE_MEMORY = tuple(float(v) for v in ESCAPE.memory.values())
 @njit(cache=True)
 def predicted_minimum(rel_x, rel_y, vx, vy, psi, v, direction, duration, omega, horizon):
     """Minimum distance [m] over ``horizon`` s between a straight intruder (relative position [m],
-    velocity [m/s]) and the UAV turning at ``direction`` x ``omega`` for ``duration`` s, then straight."""
-    best = math.inf
-    for i in range(int(horizon / SAMPLE) + 1):
-        s = i * SAMPLE
-        if direction == 0.0 or duration <= 0.0:
-            x, y = v * s * math.cos(psi), v * s * math.sin(psi)
-        else:
-            w = direction * omega
-            h = psi + w * min(s, duration)
-            x = v / w * (math.sin(h) - math.sin(psi)) + v * max(s - duration, 0.0) * math.cos(h)
-            y = -v / w * (math.cos(h) - math.cos(psi)) + v * max(s - duration, 0.0) * math.sin(h)
-        best = min(best, math.hypot(rel_x + vx * s - x, rel_y + vy * s - y))
-    return best
+    velocity [m/s]) and the UAV turning at ``direction`` x ``omega`` for ``duration`` s, then straight:
+    the turn sampled every SAMPLE s, the straight flight after it in closed form."""
+    turning = 0.0 if direction == 0.0 or duration <= 0.0 else min(duration, horizon)
+    best, x, y, h = math.inf, 0.0, 0.0, psi
+    if turning > 0.0:
+        w = direction * omega
+        samples = int(turning / SAMPLE)
+        for i in range(samples + 2):
+            s = min(i * SAMPLE, turning)
+            h = psi + w * s
+            x, y = v / w * (math.sin(h) - math.sin(psi)), -v / w * (math.cos(h) - math.cos(psi))
+            best = min(best, math.hypot(rel_x + vx * s - x, rel_y + vy * s - y))
+    dx, dy = rel_x + vx * turning - x, rel_y + vy * turning - y
+    wx, wy = vx - v * math.cos(h), vy - v * math.sin(h)
+    closing = wx * wx + wy * wy
+    u = min(max(-(dx * wx + dy * wy) / closing, 0.0), horizon - turning) if closing > 0.0 else 0.0
+    return min(best, math.hypot(dx + wx * u, dy + wy * u))
 
 
 @njit(cache=True)
@@ -310,6 +325,69 @@ def ranging_filtered(t, psi_r, v_r, bearing, stamp, valid, active, params, memor
                       y[0], y[1], y[2], y[3]) + upper + escape_memory
 
 
+@njit(cache=True)
+def bearing_fit(normal, rhs, square, count, first, t, own_x, own_y):
+    """The bearings' pseudo-linear least squares fit (the intruder's position at ``first`` [m] in the
+    dead-reckoned frame and its velocity [m/s]), with the standard deviation of its range at ``t`` from
+    ``own`` [m] and the bearings' scatter about it [rad], both from its residuals (their sum of squares
+    ``square`` - fit . rhs, over ``count`` - 4): the fit's covariance is the residuals' variance times
+    the inverse normal matrix."""
+    a, b = symmetric(normal), np.array(rhs)
+    fit = np.linalg.lstsq(a, b, 1e-13)[0]
+    elapsed = t - first
+    dx, dy = fit[0] + fit[2] * elapsed - own_x, fit[1] + fit[3] * elapsed - own_y
+    r = math.hypot(dx, dy)
+    values, vectors = np.linalg.eigh(a)
+    if count <= 4.0 or not r > 0.0 or not values[0] > 1e-15 * values[-1]:
+        return fit[0], fit[1], fit[2], fit[3], math.inf, math.inf  # not yet observable: the UAV has not turned enough
+    variance = max(square - fit @ b, 0.0) / (count - 4.0)
+    projected = vectors.T @ np.array((dx / r, dy / r, dx / r * elapsed, dy / r * elapsed))
+    return fit[0], fit[1], fit[2], fit[3], math.sqrt(variance * np.sum(projected * projected / values)), math.sqrt(variance) / r
+
+
+@njit(cache=True)
+def ranging_gated(t, psi_r, v_r, bearing, stamp, valid, active, params, memory):
+    """`escape` until the bearings' fit knows the range to ``rho`` (relative, 1 sigma, from its own
+    residuals; asked every GATE s); then the plans on the fit, until a bearing strays more than
+    ``outlier`` times the fit's own scatter from the last fit planned on (the intruder is not
+    straight): `escape` again from there on."""
+    every, clearance, horizon, k, omega, rho, outlier = params
+    direction, until, hold, due, clock, heading, own_x, own_y, last, first, count, square = memory[:12]
+    fit_x, fit_y, fit_vx, fit_vy, scatter = memory[12:17]
+    normal, rhs = memory[17:27], memory[27:31]
+    omega_ca, escape_memory = escape_command(t, psi_r, v_r, bearing, stamp, valid, active, ESCAPE_PARAMS, memory[31:])
+    if active == 0.0:
+        return 0.0, GATED_MEMORY
+    own_x, own_y = dead_reckoned(t, psi_r, v_r, clock, heading, own_x, own_y)
+    clock, heading = t, psi_r
+    planned = direction != TURNING and direction != STRAYED
+    if stamp > last and bearing == bearing:
+        if first == -math.inf:
+            first, due = stamp, stamp
+        back = v_r * (t - stamp)
+        at_x, at_y = own_x - back * math.cos(psi_r), own_y - back * math.sin(psi_r)
+        elapsed = stamp - first
+        if planned and abs(wrap_angle(bearing - math.atan2(fit_y + fit_vy * elapsed - at_y, fit_x + fit_vx * elapsed - at_x))) > outlier * max(scatter, FLOOR):
+            direction, planned = STRAYED, False
+        normal, rhs = take_in_bearing(normal, rhs, bearing, elapsed, at_x, at_y)
+        value = math.sin(bearing) * at_x - math.cos(bearing) * at_y
+        last, count, square = stamp, count + 1.0, square + value * value
+    if direction != STRAYED and first > -math.inf and t >= due and count > 4.0:
+        x, y, vx, vy, spread, spread_angle = bearing_fit(normal, rhs, square, count, first, t, own_x, own_y)
+        rel_x, rel_y = x + vx * (t - first) - own_x, y + vy * (t - first) - own_y
+        due = t + GATE
+        if spread < rho * math.hypot(rel_x, rel_y):
+            fit_x, fit_y, fit_vx, fit_vy, scatter = x, y, vx, vy, spread_angle
+            direction, until, hold = replan(t, psi_r, v_r, rel_x, rel_y, vx, vy, direction, until, hold, clearance, omega, horizon)
+            planned = direction != TURNING
+            due = t + every
+    if planned:
+        omega_ca, hold = fly_plan(t, psi_r, direction, until, hold, k)
+    return omega_ca, ((direction, until, hold, due, clock, heading, own_x, own_y, last, first, count, square, fit_x, fit_y, fit_vx, fit_vy, scatter)
+                      + normal + rhs + escape_memory)
+
+
+GATED_MEMORY = (TURNING, 0.0, math.nan, math.inf, -math.inf, 0.0, 0.0, 0.0, -math.inf, -math.inf, 0.0, 0.0) + (0.0,) * 19 + ESCAPE_MEMORY
 FILTERED_MEMORY = (TURNING, 0.0, math.nan, math.inf, -math.inf, 0.0, 0.0, 0.0, -math.inf, 0.0, 0.0, 0.0, 0.0) + (0.0,) * 14 + ESCAPE_MEMORY
 
 RANGING_MEMORY = (-math.inf, 0.0, TURNING, 0.0, math.nan, 0.0, -math.inf, 0.0, 0.0, 0.0, -math.inf, 0.0) + (0.0,) * 14
@@ -318,7 +396,7 @@ PLAN_PARAMS = {
     "delay": Param(0.0, 0.0, 60.0, "s", "time from the switch-on to the first plan"),
     "every": Param(1.0, 0.02, 60.0, "s", "time between plans"),
     "clearance": Param(250.0, 0.0, 1e4, "m", "predicted minimum distance that is enough"),
-    "horizon": Param(60.0, 1.0, 600.0, "s", "how far ahead a plan is scored"),
+    "horizon": Param(300.0, 1.0, 1e4, "s", "how far ahead a plan is scored"),
     "k": Param(10.0, 1e-3, 1e3, "1/s", "gain that holds a plan's heading"),
 }
 PLAN_AFTER_ESCAPE = Law(
@@ -356,21 +434,36 @@ RANGING_FILTERED = Law(
 )  # fmt: skip
 
 
+RANGING_GATED = Law(
+    "ranging-gated", ranging_gated,
+    description="escape until the bearings' fit knows the range (from its own residuals), then the best plan on the fit",
+    params={name: PLAN_PARAMS[name] for name in ("every", "clearance", "horizon", "k")} | {
+        "omega": RANGING.params["omega"],
+        "rho": Param(0.01, 0.0, 10.0, "", "relative range uncertainty (1 sigma, from the fit's residuals) below which a plan is flown"),
+        "outlier": Param(1.0, 0.0, 100.0, "", "a bearing this many times the fit's scatter from it ends the plans")},
+    memory=dict(zip(("direction", "until", "hold", "due", "clock", "heading", "own_x", "own_y", "last", "first", "count", "square",
+                     "fit_x", "fit_y", "fit_vx", "fit_vy", "scatter") + tuple(f"normal_{i}" for i in range(10)) + tuple(f"rhs_{i}" for i in range(4))
+                    + tuple(f"escape_{name}" for name in ESCAPE.memory), GATED_MEMORY)),
+)  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--sensor", default="ideal")
     parser.add_argument("--laws", help="instead of the default list: laws as compare's --laws")
+    parser.add_argument("--spec", default=SPEC, help="campaign spec (default: the design spec)")
     args = parser.parse_args()
-    for law in (PLAN_AFTER_ESCAPE, PLAN_AFTER_TURN, RANGING, RANGING_FILTERED):
+    for law in (PLAN_AFTER_ESCAPE, PLAN_AFTER_TURN, RANGING, RANGING_FILTERED, RANGING_GATED):
         register_law(law)
-    spec = load_campaign_spec(SPEC)
+    spec = load_campaign_spec(args.spec)
     laws = [make_law("escape")]
     laws += [make_law(PLAN_AFTER_ESCAPE.name, delay=d) for d in (2.0, 3.0, 4.0, 6.0)]
     laws += [make_law(PLAN_AFTER_TURN.name, delay=d) for d in (0.0, 0.5, 1.0, 2.0, 3.0)]
     laws += [make_law(RANGING.name, delay=d) for d in (0.5, 1.0, 2.0)]
     laws += [make_law(RANGING_FILTERED.name, accel=a, rho=r) for a in (0.0, 1.0) for r in (0.1, 0.2)]
+    laws += [make_law(RANGING_GATED.name)]
     if args.laws:
         laws = parse_laws(args.laws)
     results = compare_laws(spec, laws, sensor_profile(args.sensor), args.n, args.seed)

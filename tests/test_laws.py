@@ -231,13 +231,18 @@ def test_escape_turns_at_the_first_bearing_where_the_drift_cannot_change_the_dir
 
 
 def _benchmark(name):
-    """A script of benchmarks/ as a module."""
+    """A script of benchmarks/ as a module, in sys.modules under its name (numba's cache of its kernels
+    names the module they come from, and a script run later finds them there)."""
     import importlib.util
+    import sys
     from pathlib import Path
 
+    if name in sys.modules:
+        return sys.modules[name]
     path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 
@@ -283,6 +288,39 @@ def test_the_ranging_benchmarks_polar_step_moves_a_straight_intruder_exactly():
     moved = own[-1] - own[0]
     predicted = ranging.polar_step(polar(0), t[-1], v0[0], v0[1], v1[0], v1[1], moved[0], moved[1])
     np.testing.assert_allclose(predicted, polar(-1), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize(("turn_rate", "planned"), [(0.0, True), (0.05, False)])
+def test_the_ranging_benchmarks_gated_law_plans_on_a_straight_intruder_and_stops_on_a_turning_one(turn_rate, planned):
+    """`ranging-gated` of `benchmarks/escape_ranging.py`, flown step by step on exact bearings: against a
+    straight intruder it flies a plan within a second and keeps it; against one that starts turning at
+    0.05 rad/s 3 s in, a bearing strays from the fit within 2 s and `escape` commands again."""
+    ranging = _benchmark("escape_ranging")
+    params = tuple(float(p.default) for p in ranging.RANGING_GATED.params.values())
+    memory = ranging.GATED_MEMORY
+    own, psi, intruder, heading = np.zeros(2), 0.0, np.array([1000.0, 100.0]), math.pi
+    modes = []
+    for step in range(251):
+        t = step / 50.0
+        bearing = math.atan2(intruder[1] - own[1], intruder[0] - own[0])
+        omega, memory = ranging.ranging_gated(t, psi, 23.0, bearing, t, 1.0, 1.0, params, memory)
+        modes.append(memory[0])
+        rate = min(max(omega, -0.2), 0.2)
+        if rate != 0.0:
+            own += 23.0 / rate * np.array([math.sin(psi + rate / 50.0) - math.sin(psi), math.cos(psi) - math.cos(psi + rate / 50.0)])
+        else:
+            own += 23.0 / 50.0 * np.array([math.cos(psi), math.sin(psi)])
+        psi += rate / 50.0
+        heading += (turn_rate if t >= 3.0 else 0.0) / 50.0
+        intruder += 60.0 / 50.0 * np.array([math.cos(heading), math.sin(heading)])
+    modes = np.array(modes)
+    assert modes[0] == ranging.TURNING
+    assert not np.isin(modes[50:150], (ranging.TURNING, ranging.STRAYED)).any()
+    if planned:
+        assert not np.isin(modes[50:], (ranging.TURNING, ranging.STRAYED)).any()
+    else:
+        strayed = np.flatnonzero(modes == ranging.STRAYED)
+        assert 150 < strayed[0] <= 250 and (modes[strayed[0]:] == ranging.STRAYED).all()
 
 
 @pytest.mark.slow
