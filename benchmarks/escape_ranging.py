@@ -410,9 +410,12 @@ PLAN_AFTER_TURN = Law(
     params=PLAN_PARAMS,
     memory={"first": -math.inf, "early": 0.0, "direction": TURNING, "until": 0.0, "hold": math.nan, "due": 0.0},
 )  # fmt: skip
+ASSUMED_TURN = {"omega": Param(0.2, 1e-3, 10.0, "rad/s", "turn rate the plans assume")}
+ESTIMATE_PLAN_PARAMS = {name: PLAN_PARAMS[name] for name in ("every", "clearance", "horizon", "k")} | ASSUMED_TURN
+"""The plans' parameters of a law that begins them when its estimate allows, not after a delay."""
 RANGING = Law(
     "ranging", ranging, description="escape's early turn, then the best plan on a straight intruder fitted to the bearings",
-    params={**PLAN_PARAMS, "omega": Param(0.2, 1e-3, 10.0, "rad/s", "turn rate the plans assume")},
+    params=PLAN_PARAMS | ASSUMED_TURN,
     memory=dict(zip(("first", "early", "direction", "until", "hold", "due", "clock", "heading", "own_x", "own_y", "last", "count")
                     + tuple(f"normal_{i}" for i in range(10)) + tuple(f"rhs_{i}" for i in range(4)), RANGING_MEMORY)),
 )  # fmt: skip
@@ -421,8 +424,7 @@ RANGING = Law(
 RANGING_FILTERED = Law(
     "ranging-filtered", ranging_filtered,
     description="escape until a modified-polar Kalman filter of the bearings knows the range, then the best plan on its estimate",
-    params={name: PLAN_PARAMS[name] for name in ("every", "clearance", "horizon", "k")} | {
-        "omega": RANGING.params["omega"],
+    params=ESTIMATE_PLAN_PARAMS | {
         "sigma": Param(math.radians(0.5), 1e-6, 0.5, "rad", "bearing noise the filter assumes (1 sigma)"),
         "accel": Param(1.0, 0.0, 100.0, "m/s^2", "intruder acceleration the filter allows (1 sigma)"),
         "rho": Param(0.2, 0.0, 10.0, "", "relative range uncertainty (1 sigma) below which a plan is flown"),
@@ -437,14 +439,23 @@ RANGING_FILTERED = Law(
 RANGING_GATED = Law(
     "ranging-gated", ranging_gated,
     description="escape until the bearings' fit knows the range (from its own residuals), then the best plan on the fit",
-    params={name: PLAN_PARAMS[name] for name in ("every", "clearance", "horizon", "k")} | {
-        "omega": RANGING.params["omega"],
+    params=ESTIMATE_PLAN_PARAMS | {
         "rho": Param(0.01, 0.0, 10.0, "", "relative range uncertainty (1 sigma, from the fit's residuals) below which a plan is flown"),
         "outlier": Param(1.0, 0.0, 100.0, "", "a bearing this many times the fit's scatter from it ends the plans")},
     memory=dict(zip(("direction", "until", "hold", "due", "clock", "heading", "own_x", "own_y", "last", "first", "count", "square",
                      "fit_x", "fit_y", "fit_vx", "fit_vy", "scatter") + tuple(f"normal_{i}" for i in range(10)) + tuple(f"rhs_{i}" for i in range(4))
                     + tuple(f"escape_{name}" for name in ESCAPE.memory), GATED_MEMORY)),
 )  # fmt: skip
+
+
+def default_laws():
+    """`escape`, each full-information study at its delays, and the three LOS-only estimators."""
+    laws = [make_law("escape")]
+    laws += [make_law(PLAN_AFTER_ESCAPE.name, delay=d) for d in (2.0, 3.0, 4.0, 6.0)]
+    laws += [make_law(PLAN_AFTER_TURN.name, delay=d) for d in (0.0, 0.5, 1.0, 2.0, 3.0)]
+    laws += [make_law(RANGING.name, delay=d) for d in (0.5, 1.0, 2.0)]
+    laws += [make_law(RANGING_FILTERED.name, accel=a, rho=r) for a in (0.0, 1.0) for r in (0.1, 0.2)]
+    return laws + [make_law(RANGING_GATED.name)]
 
 
 def main() -> None:
@@ -458,14 +469,7 @@ def main() -> None:
     for law in (PLAN_AFTER_ESCAPE, PLAN_AFTER_TURN, RANGING, RANGING_FILTERED, RANGING_GATED):
         register_law(law)
     spec = load_campaign_spec(args.spec)
-    laws = [make_law("escape")]
-    laws += [make_law(PLAN_AFTER_ESCAPE.name, delay=d) for d in (2.0, 3.0, 4.0, 6.0)]
-    laws += [make_law(PLAN_AFTER_TURN.name, delay=d) for d in (0.0, 0.5, 1.0, 2.0, 3.0)]
-    laws += [make_law(RANGING.name, delay=d) for d in (0.5, 1.0, 2.0)]
-    laws += [make_law(RANGING_FILTERED.name, accel=a, rho=r) for a in (0.0, 1.0) for r in (0.1, 0.2)]
-    laws += [make_law(RANGING_GATED.name)]
-    if args.laws:
-        laws = parse_laws(args.laws)
+    laws = parse_laws(args.laws) if args.laws else default_laws()
     results = compare_laws(spec, laws, sensor_profile(args.sensor), args.n, args.seed)
     print(compare_markdown(spec, args.sensor, args.n, args.seed, results))
 
