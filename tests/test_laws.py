@@ -249,7 +249,8 @@ def _benchmark(name):
 
 def _turning_encounter(seconds, rate=50.0):
     """Exact bearings of a straight intruder (1000 m ahead, 100 m left, 60 m/s head-on) from a UAV at 23 m/s
-    turning left at 0.2 rad/s from heading 0, with the UAV's position, velocity and heading at each."""
+    turning left at 0.2 rad/s from heading 0: the times [s], the UAV's heading [rad] and position [m], the
+    intruder's position [m] and the bearings [rad]."""
     t = np.arange(int(seconds * rate) + 1) / rate
     psi = 0.2 * t
     own = np.stack([23.0 / 0.2 * np.sin(psi), 23.0 / 0.2 * (1.0 - np.cos(psi))], axis=1)
