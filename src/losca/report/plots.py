@@ -35,8 +35,21 @@ def _grid(n: int, title: str):
     return fig, axes.ravel()
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
+MARGINS = {"left": 0.95, "right": 0.3, "bottom": 0.62, "top": 0.4, "suptitle": 0.3}
+"""Figure margins [in]: room for tick labels and an axis label on the left and below, a title above (and a
+figure title above that). Fixed margins instead of ``tight_layout``, which lays out every tick label once more
+before the figure is drawn: 28 % of the time ``reproduce`` spends on its eight figures."""
+
+
+def _save(fig, path: Path, *, right: float = MARGINS["right"], wspace: float = 0.25, hspace: float = 0.3) -> Path:
+    """Lay out ``fig`` with :data:`MARGINS` (``right`` [in] wider for a twin axis; ``wspace`` and ``hspace``
+    as fractions of an axes' size between panels), save it at 110 dpi and close it."""
+    width, height = fig.get_size_inches()
+    top = MARGINS["top"] + (MARGINS["suptitle"] if fig.get_suptitle() else 0.0)
+    fig.subplots_adjust(
+        left=MARGINS["left"] / width, right=1.0 - right / width, bottom=MARGINS["bottom"] / height, top=1.0 - top / height,
+        wspace=wspace, hspace=hspace,
+    )  # fmt: skip
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -94,7 +107,7 @@ def scenario1_eta(results, path: Path) -> Path:
         switch.set_ylabel("avoidance switch")
         ax.set_title(_panel_title(r))
         ax.set_xlabel("t [s]")
-    return _save(fig, path)
+    return _save(fig, path, right=0.75, wspace=0.4)
 
 
 def scenario1_distance(pairs, safety_distance: float, path: Path) -> Path:
@@ -256,7 +269,7 @@ def envelope_figure(envelope, path: Path) -> Path:
     for ax in axes[:, 0]:
         ax.set_ylabel("obstacle speed V_o [m/s]")
     fig.suptitle(f"Safety envelope (green: guaranteed / safe), eta(t0) = {envelope.eta0:g} rad for the certificates")
-    return _save(fig, path)
+    return _save(fig, path, wspace=0.06, hspace=0.14)
 
 
 def compare_pareto(results, title: str, path: Path) -> Path:
