@@ -259,6 +259,7 @@ def _turning_encounter(seconds, rate=50.0):
     return t, psi, own, intruder, bearing
 
 
+@pytest.mark.slow
 def test_the_ranging_benchmark_fits_a_straight_intruder_from_bearings_taken_in_a_turn():
     """`benchmarks/escape_ranging.py`'s LOS-only fit: exact bearings over half a second of the UAV's turn
     give the intruder's relative position and velocity to a centimetre and a centimetre per second (the
@@ -291,6 +292,7 @@ def test_the_ranging_benchmarks_polar_step_moves_a_straight_intruder_exactly():
     np.testing.assert_allclose(predicted, polar(-1), rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("turn_rate", "planned"), [(0.0, True), (0.05, False)])
 def test_the_ranging_benchmarks_gated_law_plans_on_a_straight_intruder_and_stops_on_a_turning_one(turn_rate, planned):
     """`ranging-gated` of `benchmarks/escape_ranging.py`, flown step by step on exact bearings: against a

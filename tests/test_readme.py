@@ -1,4 +1,4 @@
-"""Every `losca ...` line of README.md runs (with small n): bare, and with its optional parts."""
+"""Every `losca ...` line of README.md runs (with small n, and few headings and tuning points): bare, and with its optional parts."""
 
 import re
 from pathlib import Path
@@ -8,7 +8,7 @@ import pytest
 from losca.cli import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-SMALL = {"--n": 200, "--headings": 4}
+SMALL = {"--n": 200, "--headings": 4, "--points": 4}
 SMALLER = {"sixdof-campaign": {"--n": 2}}
 
 
