@@ -203,7 +203,7 @@ def test_kill_and_resume_equals_uninterrupted(tmp_path):
     spec_path = tmp_path / "small.toml"
     text = _builtin_files("campaigns")["straight-line-v1"].read_text()
     spec_path.write_text(text.replace('id = "straight-line-v1"', 'id = "small-v1"').replace("shard_size = 10000", "shard_size = 200"))
-    args = ["campaign", str(spec_path), "--n", "2000", "--seed", "9", "--workers", "1"]
+    args = ["campaign", str(spec_path), "--n", "2000", "--seed", "9", "--workers", "1", "--no-figures"]
     assert losca_cli(*args, "--out", tmp_path / "whole").returncode == 0
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "losca", *args, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

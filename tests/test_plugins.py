@@ -92,8 +92,8 @@ def test_entry_point_law_reaches_the_cli(tmp_path):
     laws, run, compare, campaign = losca_cli_in_a_new_process(
         ["laws", "--json"],
         ["run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--law", "abeam:offset=2.0", "--out", "r", "--json"],
-        ["compare", "straight-line-v1", "--laws", "paper,abeam", "--n", "200", "--out", "c", "--json"],
-        ["campaign", spec, "--n", "200", "--out", "k", "--json"],
+        ["compare", "straight-line-v1", "--laws", "paper,abeam", "--n", "200", "--out", "c", "--no-figures", "--json"],
+        ["campaign", spec, "--n", "200", "--out", "k", "--no-figures", "--json"],
         env=_plugin_environment(tmp_path), cwd=tmp_path,
     )  # fmt: skip
     assert laws.returncode == 0, laws.stderr

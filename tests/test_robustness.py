@@ -187,7 +187,7 @@ def test_run_refuses_a_used_folder_without_force_and_fails_on_violation(tmp_path
 
 def test_campaign_manifest_and_shard_damage(tmp_path, capsys):
     out = tmp_path / "c"
-    args = ["campaign", "straight-line-v1", "--n", "40", "--out", out, "--json"]
+    args = ["campaign", "straight-line-v1", "--n", "40", "--out", out, "--no-figures", "--json"]
     assert _cli(capsys, *args)[0] == 0
     manifest = (out / "campaign.json").read_bytes()
     for damage in (b"[1, 2, 3]", bytes(range(256))):
