@@ -171,26 +171,46 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
 
 
-def test_an_infinite_command_saturates_and_a_sum_of_opposite_infinities_is_refused(scenario1, monkeypatch):
-    """+inf saturates at the turn-rate limit (one intruder: a finite flight that turns);
-    under the rule `sum`, +inf against one intruder and -inf against another are NaN, refused by both kernels."""
+def _opposite_infinities(monkeypatch):
+    """`tests-hard-over` registered (rule `sum`), and 8 `multi-intruder-v1` encounters flown by it."""
     import losca.flight.laws as registry
     from losca.evaluation.encounters import draw_encounters, lower
-    from losca.flight.engine import fly
-    from losca.flight.lowering import lower_scenario
     from losca.seeds import generator
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     register_law(HARD_OVER_SUM)
+    spec = load_campaign_spec("multi-intruder-v1")
+    return lower(spec, draw_encounters(spec, generator(1, 0), 0, 8), avoidance=True).with_law(make_law("tests-hard-over"))
+
+
+OPPOSITE_INFINITIES = (
+    r"^law 'tests-hard-over' commanded \+inf and -inf against two intruders at once, which sum to NaN under its intruders rule 'sum'; "
+    r"its command must be finite under that rule \[rad/s\]$"
+)
+
+
+def test_an_infinite_command_saturates_and_a_sum_of_opposite_infinities_is_refused(scenario1, monkeypatch):
+    """+inf saturates at the turn-rate limit (one intruder: a finite flight that turns);
+    under the rule `sum`, +inf against one intruder and -inf against another are NaN, refused by the shared
+    kernel (the law's own kernel for several intruders: the slow test below, which compiles it)."""
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+
+    several = _opposite_infinities(monkeypatch)
     alone = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-hard-over"), 1)
     assert alone.summaries[0, SUMMARY.steps_on] > 0
     assert np.isfinite(alone.finals).all() and 0.0 < alone.distances[0] < 1e4
-    spec = load_campaign_spec("multi-intruder-v1")
-    several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 8), avoidance=True).with_law(make_law("tests-hard-over"))
-    refused = r"^law 'tests-hard-over' commanded \+inf and -inf against two intruders at once, which sum to NaN under its intruders rule 'sum'; its command must be finite under that rule \[rad/s\]$"
-    for kernel in ("shared", "specialised"):
-        with pytest.raises(losca.LoscaError, match=refused):
-            fly(several, 1, kernel=kernel)
+    with pytest.raises(losca.LoscaError, match=OPPOSITE_INFINITIES):
+        fly(several, 1, kernel="shared")
+
+
+@pytest.mark.slow
+def test_the_laws_own_kernel_refuses_a_sum_of_opposite_infinities(monkeypatch):
+    """The same refusal from the law's own kernel for several intruders (numba compiles it: 15 s of a cold run)."""
+    from losca.flight.engine import fly
+
+    with pytest.raises(losca.LoscaError, match=OPPOSITE_INFINITIES):
+        fly(_opposite_infinities(monkeypatch), 1, kernel="specialised")
 
 
 @njit
