@@ -16,7 +16,7 @@ from losca import LoscaError, ScenarioError
 from losca.core.engine import RECORD_COLUMNS, RUN, SUMMARY
 from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
 from losca.evaluation.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
-from losca.flight.engine import fly, run_batch
+from losca.flight.engine import run_batch
 from losca.flight.lowering import lower_scenario
 from losca.flight.sim import fly_single
 from losca.scenarios import _builtin_files
@@ -283,8 +283,8 @@ def test_coasting_equals_stepping(name):
         np.testing.assert_array_equal(a.first_nmac_intruder, b.first_nmac_intruder)
         np.testing.assert_allclose(a.min_distance_each, b.min_distance_each, rtol=1e-9, atol=1e-6)
         assert np.array_equal(a.min_distance < 50, b.min_distance < 50)
-        holds = [fly(batch).summaries[:, SUMMARY.holds].sum() for batch in (coasting, stepping)]
-        assert holds[0] < holds[1]
+        np.testing.assert_array_equal(b.holds, b.steps)
+        assert a.holds.sum() < b.holds.sum()
 
 
 def test_coasting_records_every_row(scenario1):

@@ -372,6 +372,8 @@ class BatchSummary:
         First switch-on time [s] (inf: never).
     steps : ndarray of int
         Control steps flown.
+    holds : ndarray of int
+        Holds integrated one by one (a coasted stretch is one hold: at most ``steps``).
     nmac, lowc : ndarray of bool
         Whether the NMAC cylinder was entered and well clear lost (False where not evaluated).
     vertical_separation : ndarray
@@ -392,6 +394,7 @@ class BatchSummary:
     extra_path_length: np.ndarray
     first_detection: np.ndarray
     steps: np.ndarray
+    holds: np.ndarray
     nmac: np.ndarray
     lowc: np.ndarray
     vertical_separation: np.ndarray
@@ -429,6 +432,7 @@ def run_batch(batch: Batch, threads: int | None = None, kernel: str = "auto") ->
         extra_path_length=s[:, SUMMARY.extra_path].copy(),
         first_detection=s[:, SUMMARY.first_on].copy(),
         steps=steps.astype(np.int64),
+        holds=s[:, SUMMARY.holds].astype(np.int64),
         nmac=s[:, SUMMARY.nmac] != 0.0,
         lowc=s[:, SUMMARY.lowc] != 0.0,
         vertical_separation=s[:, SUMMARY.vertical_separation].copy(),
