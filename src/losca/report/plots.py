@@ -38,7 +38,7 @@ def _grid(n: int, title: str):
 MARGINS = {"left": 0.95, "right": 0.3, "bottom": 0.62, "top": 0.4, "suptitle": 0.3}
 """Figure margins [in]: room for tick labels and an axis label on the left and below, a title above (and a
 figure title above that). Fixed margins instead of ``tight_layout``, which lays out every tick label once more
-before the figure is drawn: 28 % of the time ``reproduce`` spends on its eight figures."""
+before the figure is drawn: 27-37 % of the time ``reproduce`` spent on its eight figures."""
 
 
 def _save(fig, path: Path, *, right: float = MARGINS["right"], wspace: float = 0.25, hspace: float = 0.3) -> Path:
