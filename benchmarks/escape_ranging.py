@@ -42,6 +42,7 @@ from numba import njit
 
 from losca import Law, Param
 from losca.core.geometry import wrap_angle
+from losca.core.kinematics import propagate_arc
 from losca.evaluation.compare import compare_laws, compare_markdown
 from losca.evaluation.encounters import load_campaign_spec
 from losca.evaluation.hindsight import DURATIONS
@@ -205,12 +206,12 @@ def take_in_bearing(normal, rhs, bearing, elapsed, own_x, own_y):
 @njit(cache=True)
 def dead_reckoned(t, psi_r, v_r, clock, heading, own_x, own_y):
     """The UAV's own position [m] at ``t`` [s], from that at ``clock`` [s] (heading ``heading`` [rad]): the
-    exact arc of a constant turn rate to the heading ``psi_r`` [rad] at the speed ``v_r`` [m/s]."""
-    if clock == -math.inf:
+    engine's exact arc (:func:`losca.core.kinematics.propagate_arc`) of the constant turn rate that reaches
+    the heading ``psi_r`` [rad] at the speed ``v_r`` [m/s]."""
+    if clock == -math.inf or t == clock:
         return own_x, own_y
-    turned = wrap_angle(psi_r - heading)
-    chord = v_r * (t - clock) * (math.sin(turned / 2.0) / (turned / 2.0) if turned != 0.0 else 1.0)
-    return own_x + chord * math.cos(heading + turned / 2.0), own_y + chord * math.sin(heading + turned / 2.0)
+    x, y, _ = propagate_arc(own_x, own_y, heading, v_r, wrap_angle(psi_r - heading) / (t - clock), t - clock)
+    return x, y
 
 
 @njit(cache=True)
