@@ -43,6 +43,7 @@ from numba import njit
 from losca import Law, Param
 from losca.core.geometry import wrap_angle
 from losca.core.kinematics import propagate_arc
+from losca.core.separation import chord_closest
 from losca.evaluation.compare import compare_laws, compare_markdown
 from losca.evaluation.encounters import load_campaign_spec
 from losca.evaluation.hindsight import DURATIONS
@@ -74,7 +75,7 @@ ESCAPE_MEMORY = tuple(float(v) for v in ESCAPE.memory.values())
 def predicted_minimum(rel_x, rel_y, vx, vy, psi, v, direction, duration, omega, horizon):
     """Minimum distance [m] over ``horizon`` s between a straight intruder (relative position [m],
     velocity [m/s]) and the UAV turning at ``direction`` x ``omega`` for ``duration`` s, then straight:
-    the turn sampled every SAMPLE s, the straight flight after it in closed form."""
+    the turn sampled every SAMPLE s, the straight flight after it in closed form (the engine's chord)."""
     turning = 0.0 if direction == 0.0 or duration <= 0.0 else min(duration, horizon)
     best, x, y, h = math.inf, 0.0, 0.0, psi
     if turning > 0.0:
@@ -85,11 +86,9 @@ def predicted_minimum(rel_x, rel_y, vx, vy, psi, v, direction, duration, omega, 
             h = psi + w * s
             x, y = v / w * (math.sin(h) - math.sin(psi)), -v / w * (math.cos(h) - math.cos(psi))
             best = min(best, math.hypot(rel_x + vx * s - x, rel_y + vy * s - y))
-    dx, dy = rel_x + vx * turning - x, rel_y + vy * turning - y
-    wx, wy = vx - v * math.cos(h), vy - v * math.sin(h)
-    closing = wx * wx + wy * wy
-    u = min(max(-(dx * wx + dy * wy) / closing, 0.0), horizon - turning) if closing > 0.0 else 0.0
-    return min(best, math.hypot(dx + wx * u, dy + wy * u))
+    straight = horizon - turning
+    closest_sq, _ = chord_closest(rel_x + vx * turning - x, rel_y + vy * turning - y, (vx - v * math.cos(h)) * straight, (vy - v * math.sin(h)) * straight)
+    return min(best, math.sqrt(closest_sq))
 
 
 @njit(cache=True)
