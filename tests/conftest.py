@@ -10,6 +10,23 @@ from hypothesis import settings
 
 from losca import load_scenario
 
+
+def _one_core_per_worker() -> None:
+    """Each pytest-xdist worker on a core of its own, with ``NUMBA_NUM_THREADS`` still every core (tests
+    fly two threads where they ask for them): what a test starts (threads, forked figure workers, Dask
+    workers, new interpreters) then shares that core instead of taking turns with the other workers'
+    tests (docs/performance.md, "The test suite"). ``reproduce`` then sees one core and draws in its own
+    process; tests/test_cli.py draws on forked workers."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is None or not hasattr(os, "sched_setaffinity"):
+        return
+    cores = sorted(os.sched_getaffinity(0))
+    if len(cores) > 1:
+        os.environ.setdefault("NUMBA_NUM_THREADS", str(len(cores)))
+        os.sched_setaffinity(0, {cores[int(worker.removeprefix("gw")) % len(cores)]})
+
+
+_one_core_per_worker()
 settings.register_profile("losca", deadline=None)
 settings.load_profile("losca")
 """Property tests have no per-example deadline: the first example of a kernel compiles it (seconds on a

@@ -116,14 +116,18 @@ def test_one_worker_equals_two(tmp_path, name):
     assert r1.summary["encounters"] == 700 and r1.computed_shards == 3
 
 
-@pytest.mark.parametrize("name", ["straight-line-v1", "mitll-fwse-v1"])
-def test_dask_local_cluster_equals_local(tmp_path, name):
-    pytest.importorskip("dask.distributed")
-    plan = plan_campaign(_small(name), 700, 5)
-    run_campaign(plan, tmp_path / "local", workers=1)
-    run_campaign(plan, tmp_path / "dask", workers=2, dask="local")
-    assert (tmp_path / "local" / "summary.json").read_bytes() == (tmp_path / "dask" / "summary.json").read_bytes()
-    _same_shards(_read_all(tmp_path / "local", plan), _read_all(tmp_path / "dask", plan))
+def test_a_dask_cluster_equals_local(tmp_path):
+    """Both kinds of spec through one two-process cluster's scheduler address, as on a remote cluster
+    (README's ``campaign ... --resume --dask local`` line runs the ``local`` path, which starts its own)."""
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        for name in ("straight-line-v1", "mitll-fwse-v1"):
+            plan = plan_campaign(_small(name), 700, 5)
+            run_campaign(plan, tmp_path / name / "local", workers=1)
+            run_campaign(plan, tmp_path / name / "dask", dask=cluster.scheduler_address)
+            local, dask = tmp_path / name / "local", tmp_path / name / "dask"
+            assert (local / "summary.json").read_bytes() == (dask / "summary.json").read_bytes(), name
+            _same_shards(_read_all(local, plan), _read_all(dask, plan))
 
 
 def _inside_a_data_page(path) -> int:

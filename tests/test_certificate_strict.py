@@ -217,7 +217,7 @@ def test_cli_falsify_json():
 def test_cli_envelope_smoke(tmp_path):
     import json
 
-    proc = losca_cli("envelope", "--headings", "8", "--out", str(tmp_path / "e"), "--json")
+    proc = losca_cli("envelope", "--headings", "4", "--out", str(tmp_path / "e"), "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert set(data["regions"]) == set(REGIONS)

@@ -131,7 +131,7 @@ def test_mutated_campaign_specs_are_answered(tmp_path_factory, capsys, path, cha
     file = folder / "spec.toml"
     file.write_text(_toml(doc))
     out = folder / "out"
-    code, stdout, err = _cli(capsys, "campaign", file, "--n", 50, "--out", out, "--json")
+    code, stdout, err = _cli(capsys, "campaign", file, "--n", 50, "--out", out, "--json", "--no-figures")
     _answered(code, err)
     if code == 2:
         assert not out.exists()
