@@ -121,26 +121,58 @@ def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
     assert json.loads((tmp_path / "flags" / "summary.json").read_text())["law"] == "biased:beta=0.5"
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1, monkeypatch, capfd, threads):
-    """A law's step is a C callable and cannot pass an exception on: the shared kernel stops, and the batch
-    flies again through the law's own kernel, so the law's exception comes out as it does there, and
-    nothing is printed on the way."""
+def _faulty_batch(scenario1, monkeypatch):
     import losca.flight.laws as registry
-    from losca.flight.engine import fly
     from losca.flight.lowering import lower_scenario
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     register_law(FAULTY)
-    failing = lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty")
-    batch = failing.rows(np.zeros(3, dtype=int))
+    return lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty").rows(np.zeros(3, dtype=int))
+
+
+class _Refused(Exception):
+    pass
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_law_that_raises_stops_the_shared_kernel(scenario1, monkeypatch, capfd, threads):
+    """A law's step is a C callable and cannot pass an exception on: the shared kernel (shipped, no
+    compilation) stops and hands the batch to the law's own kernel to raise it (``_raise_from_the_law``,
+    which compiles that kernel: the slow test below); a law that never fails flies the nominal path,
+    and nothing is printed on the way."""
+    from losca.flight import engine
+    from losca.flight.lowering import lower_scenario
+
+    batch = _faulty_batch(scenario1, monkeypatch)
+    handed = []
+
+    def hand_over(failed, record, threads):
+        handed.append((failed, record, threads))
+        raise _Refused
+
+    monkeypatch.setattr(engine, "_raise_from_the_law", hand_over)
+    with pytest.raises(_Refused):
+        engine.fly(batch, threads, kernel="shared")
+    assert handed == [(batch, False, threads)]
+    late = engine.fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty:t_fail=1e4"), threads, kernel="shared")
+    unavoided = engine.fly(lower_scenario(scenario1, obstacle_speed=18.0, avoidance=False), threads)
+    assert late.summaries[0, SUMMARY.steps_on] > 0  # switched on, never failing: a zero command, the nominal path (stepped, not coasted)
+    assert late.distances[0] == pytest.approx(unavoided.distances[0], rel=1e-12)
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1, monkeypatch, capfd, threads):
+    """The law's own exception, from the shared kernel (through the law's own kernel, where its command is
+    inlined) as from its own kernel, nothing printed on the way (numba compiles the law's kernel: 14 s
+    of a cold run)."""
+    from losca.flight.engine import fly
+
+    batch = _faulty_batch(scenario1, monkeypatch)
     for kernel in ("shared", "specialised"):
         with pytest.raises(ValueError, match="^tests-faulty: switched on past t_fail$"):
             fly(batch, threads, kernel=kernel)
-    late = fly(lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty:t_fail=1e4"), threads, kernel="shared")
-    unavoided = fly(lower_scenario(scenario1, obstacle_speed=18.0, avoidance=False), threads)
-    assert late.summaries[0, SUMMARY.steps_on] > 0  # switched on, never failing: a zero command, the nominal path (stepped, not coasted)
-    assert late.distances[0] == pytest.approx(unavoided.distances[0], rel=1e-12)
     assert capfd.readouterr().err == ""
 
 
