@@ -176,10 +176,14 @@ def test_a_law_that_raises_raises_its_own_exception_from_either_kernel(scenario1
     assert capfd.readouterr().err == ""
 
 
+NAN_REFUSED = r"^law 'tests-faulty:fault=nan:t_fail=0' commanded a turn rate of NaN while switched on; its command must return a number \[rad/s\]$"
+
+
 def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, capsys):
     """A NaN command while switched on would make the state NaN, and every distance after it compares false,
-    so the minimum distance would stay at its last finite value: both kernels, against one intruder and
-    several, refuse it instead, and the CLI says so in one line and writes nothing."""
+    so the minimum distance would stay at its last finite value: the shared kernel, against one intruder
+    and several, refuses it instead (the law's own kernel too: the slow test below), and the CLI says so
+    in one line and writes nothing."""
     import losca.flight.laws as registry
     from losca.cli import main
     from losca.evaluation.encounters import draw_encounters, lower
@@ -189,18 +193,28 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     register_law(FAULTY)
-    refused = r"^law 'tests-faulty:fault=nan:t_fail=0' commanded a turn rate of NaN while switched on; its command must return a number \[rad/s\]$"
-    batch = lower_scenario(scenario1, obstacle_speed=18.0, law=NAN)
-    for kernel in ("shared", "specialised"):
-        with pytest.raises(losca.LoscaError, match=refused):
-            fly(batch, 1, kernel=kernel)
+    with pytest.raises(losca.LoscaError, match=NAN_REFUSED):
+        fly(lower_scenario(scenario1, obstacle_speed=18.0, law=NAN), 1, kernel="shared")
     spec = load_campaign_spec("multi-intruder-v1")
     several = lower(spec, draw_encounters(spec, generator(1, 0), 0, 4), avoidance=True).with_law(parse_law(NAN))
-    with pytest.raises(losca.LoscaError, match=refused):
+    with pytest.raises(losca.LoscaError, match=NAN_REFUSED):
         fly(several, 2, kernel="shared")
     monkeypatch.chdir(tmp_path)
     assert main(["run", "paper-scenario-1-v1", "--law", NAN, "--out", "nan"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "nan").exists()
+
+
+@pytest.mark.slow
+def test_the_laws_own_kernel_refuses_a_nan_command(scenario1, monkeypatch):
+    """The same refusal from the law's own kernel for one intruder (numba compiles it: 13.5 s of a cold run)."""
+    import losca.flight.laws as registry
+    from losca.flight.engine import fly
+    from losca.flight.lowering import lower_scenario
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    register_law(FAULTY)
+    with pytest.raises(losca.LoscaError, match=NAN_REFUSED):
+        fly(lower_scenario(scenario1, obstacle_speed=18.0, law=NAN), 1, kernel="specialised")
 
 
 def _opposite_infinities(monkeypatch):
