@@ -112,3 +112,29 @@ def test_figures_rendered_on_forked_workers_equal_those_drawn_in_process(scenari
     (serial,) = reproduce._render([(plots.scenario2_speeds, (result, 20.0, tmp_path / "serial.png"))])
     for k in range(3):
         assert (tmp_path / f"forked{k}.png").read_bytes() == serial.read_bytes()
+
+
+def test_every_figure_is_drawn_with_the_collector_paused_and_restored(scenario2, tmp_path, monkeypatch):
+    """Each public figure function pauses the cyclic garbage collector while it draws and leaves it as it
+    found it, enabled or not."""
+    import gc
+    import inspect
+
+    from losca import simulate
+    from losca.report import plots
+
+    public = [f for name, f in inspect.getmembers(plots, inspect.isfunction) if f.__module__ == plots.__name__ and not name.startswith("_")]
+    assert public and all(getattr(f, "__wrapped__", None) for f in public)
+    seen = []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path, **kw: seen.append(gc.isenabled()) or save(fig, path, **kw))
+    result = simulate(scenario2.model_copy(update={"simulation": scenario2.simulation.model_copy(update={"horizon": 20.0})}))
+    was = gc.isenabled()
+    try:
+        for enabled in (True, False):
+            (gc.enable if enabled else gc.disable)()
+            plots.scenario2_speeds(result, 20.0, tmp_path / f"speeds-{enabled}.png")
+            assert gc.isenabled() is enabled
+    finally:
+        (gc.enable if was else gc.disable)()
+    assert seen == [False, False]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import gc
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +43,26 @@ figure title above that). Fixed margins instead of ``tight_layout``, which lays 
 before the figure is drawn: 27-37 % of the time ``reproduce`` spent on its eight figures."""
 
 
+def _collector_paused(draw):
+    """``draw`` with Python's cyclic garbage collector paused (and restored as it was). A figure allocates
+    a few hundred thousand small objects, and every full collection on the way walks each live object,
+    numba's and the simulations' included: ``reproduce``'s eight figures took 1.55-1.66 s paused against
+    2.07-2.86 s, four alternating rounds in one process (docs/performance.md, "Figures with the
+    collector paused"). A closed figure's cycles go at the next collection."""
+
+    @functools.wraps(draw)
+    def paused(*args, **kwargs):
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return draw(*args, **kwargs)
+        finally:
+            if enabled:
+                gc.enable()
+
+    return paused
+
+
 def _save(fig, path: Path, *, right: float = MARGINS["right"], wspace: float = 0.25, hspace: float = 0.3) -> Path:
     """Lay out ``fig`` with :data:`MARGINS` (``right`` [in] wider for a twin axis; ``wspace`` and ``hspace``
     as fractions of an axes' size between panels), save it at 110 dpi and close it."""
@@ -55,6 +77,7 @@ def _save(fig, path: Path, *, right: float = MARGINS["right"], wspace: float = 0
     return path
 
 
+@_collector_paused
 def scenario1_paths(pairs, marks, path: Path) -> Path:
     """Fig. 3: paths; filled circles at the ``marks`` times (labelled on both vehicles); white circle: the
     unavoided UAV at the last mark."""
@@ -81,6 +104,7 @@ def scenario1_paths(pairs, marks, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario1_rates(results, path: Path) -> Path:
     """Fig. 4: omega_r (blue) and omega_ca (red)."""
     fig, axes = _grid(len(results), "Scenario 1: angular rate $\\omega_r$ and avoidance input $\\omega_{ca}$")
@@ -94,6 +118,7 @@ def scenario1_rates(results, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario1_eta(results, path: Path) -> Path:
     """Fig. 5: eta (dashed, left axis) and the avoidance switch (its own axis, right)."""
     fig, axes = _grid(len(results), "Scenario 1: $\\eta$ (dashed, left axis) and avoidance switch (red, right axis)")
@@ -110,6 +135,7 @@ def scenario1_eta(results, path: Path) -> Path:
     return _save(fig, path, right=0.75, wspace=0.4)
 
 
+@_collector_paused
 def scenario1_distance(pairs, safety_distance: float, path: Path) -> Path:
     """Fig. 6: d(t) with avoidance (solid), without (dashed), d_sf (red), avoidance intervals shaded."""
     fig, axes = _grid(len(pairs), "Scenario 1: distance UAV-obstacle")
@@ -126,6 +152,7 @@ def scenario1_distance(pairs, safety_distance: float, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario2_paths(result: SimulationResult, marks, path: Path) -> Path:
     """Fig. 7: UAV (solid), virtual target (dashed), attacker (red)."""
     d = result.data
@@ -150,6 +177,7 @@ def scenario2_paths(result: SimulationResult, marks, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario2_rates(result: SimulationResult, target_rate: float, path: Path) -> Path:
     """Fig. 8: UAV angular rate against the virtual target's."""
     d = result.data
@@ -165,6 +193,7 @@ def scenario2_rates(result: SimulationResult, target_rate: float, path: Path) ->
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario2_speeds(result: SimulationResult, target_speed: float, path: Path) -> Path:
     """Fig. 9: UAV speed against the virtual target's."""
     d = result.data
@@ -180,6 +209,7 @@ def scenario2_speeds(result: SimulationResult, target_speed: float, path: Path) 
     return _save(fig, path)
 
 
+@_collector_paused
 def scenario2_distances(result: SimulationResult, unavoided: SimulationResult, path: Path) -> Path:
     """Fig. 10: UAV-attacker (solid) and target-attacker (dashed) distances, avoidance shaded."""
     d = result.data
@@ -196,6 +226,7 @@ def scenario2_distances(result: SimulationResult, unavoided: SimulationResult, p
     return _save(fig, path)
 
 
+@_collector_paused
 def campaign_risk_by_speed(summary: dict, path: Path) -> Path:
     """Risk ratio (with its bootstrap interval) in each obstacle-speed bin."""
     rows = summary["by_obstacle_speed"]
@@ -218,6 +249,7 @@ def _nmac_line(summary: dict) -> tuple[float, str]:
     return summary["nmac_distance"], "NMAC distance"
 
 
+@_collector_paused
 def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
     """Weighted CDF of the minimum (horizontal) distance, with and without avoidance, against the NMAC distance."""
     hist = summary["min_distance_histogram"]
@@ -244,6 +276,7 @@ def campaign_min_distance_cdf(summary: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def envelope_figure(envelope, path: Path) -> Path:
     """The four regions over detection radius x obstacle speed, with the empirical worst minimum distance."""
     from matplotlib.colors import ListedColormap
@@ -272,6 +305,7 @@ def envelope_figure(envelope, path: Path) -> Path:
     return _save(fig, path, wspace=0.06, hspace=0.14)
 
 
+@_collector_paused
 def compare_pareto(results, title: str, path: Path) -> Path:
     """Risk ratio against mean maximum deviation, one point per law (full-info hollow)."""
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -295,6 +329,7 @@ def compare_pareto(results, title: str, path: Path) -> Path:
     return _save(fig, path)
 
 
+@_collector_paused
 def sixdof_overlay(kinematic, sixdof, safety_distance: float, path: Path) -> Path:
     """6-DOF against kinematic: paths, distance, bank angle, achieved against commanded turn rate."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
