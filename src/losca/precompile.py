@@ -61,7 +61,30 @@ def _paper() -> None:
     compiled_kernel(lower(spec, draw_encounters(spec, np.random.default_rng(0), 0, 2), avoidance=True), specialised=True)
 
 
-TARGETS = {"shared": _shared_one, "shared-intruders": _shared_several, "paper": _paper}
+def _theory() -> None:
+    """The Lyapunov rate's kernels that ``certify --falsify`` and ``envelope`` search the certificate's
+    boundary with (:mod:`losca.theory.falsify`)."""
+    from .theory.falsify import falsify
+
+    falsify(mode="strict", grid=(7, 5, 2))
+
+
+def _encounter_models() -> None:
+    """The encounter models' track walk (:mod:`losca.mitll.tracks`): what a first ``mitll-*`` campaign and
+    ``losca tracks`` sample with."""
+    from .mitll.model import load_model
+    from .mitll.tracks import sample_tracks
+
+    sample_tracks(load_model("fwse"), 2, 5, np.random.default_rng(0))
+
+
+TARGETS = {
+    "shared": _shared_one,
+    "shared-intruders": _shared_several,
+    "paper": _paper,
+    "theory": _theory,
+    "encounter-models": _encounter_models,
+}
 """What is compiled ahead: name -> the function that compiles it."""
 
 
