@@ -15,8 +15,8 @@ DRIVER = shutil.which("chromedriver")
 def folders(tmp_path_factory, short_reproduction):
     root = tmp_path_factory.mktemp("reports")
     commands = {
-        "campaign": ["campaign", "straight-line-v1", "--n", "400", "--seed", "3", "--out", root / "campaign"],
-        "compare": ["compare", "straight-line-v1", "--laws", "paper,biased,mvp", "--n", "300", "--out", root / "compare"],
+        "campaign": ["campaign", "straight-line-v1", "--n", "400", "--seed", "3", "--out", root / "campaign", "--no-figures"],
+        "compare": ["compare", "straight-line-v1", "--laws", "paper,biased,mvp", "--n", "300", "--out", root / "compare", "--no-figures"],
     }
     for args in commands.values():
         assert main([str(a) for a in args]) == 0
