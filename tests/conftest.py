@@ -15,7 +15,7 @@ def _one_core_per_worker() -> None:
     """Each pytest-xdist worker on a core of its own, with ``NUMBA_NUM_THREADS`` still every core (tests
     fly two threads where they ask for them): what a test starts (threads, forked figure workers, Dask
     workers, new interpreters) then shares that core instead of taking turns with the other workers'
-    tests (docs/performance.md, "The test suite"). ``reproduce`` then sees one core and draws in its own
+    tests (docs/performance.md, "The test suite, later on 2026-12-25"). ``reproduce`` then sees one core and draws in its own
     process; tests/test_cli.py draws on forked workers."""
     worker = os.environ.get("PYTEST_XDIST_WORKER")
     if worker is None or not hasattr(os, "sched_setaffinity"):

@@ -121,12 +121,18 @@ def test_cli_law_and_sensor_flags_equal_the_scenario_file(tmp_path):
     assert json.loads((tmp_path / "flags" / "summary.json").read_text())["law"] == "biased:beta=0.5"
 
 
-def _faulty_batch(scenario1, monkeypatch):
+def _with_the_faulty_law(monkeypatch) -> None:
+    """`tests-faulty` registered for this test only."""
     import losca.flight.laws as registry
-    from losca.flight.lowering import lower_scenario
 
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     register_law(FAULTY)
+
+
+def _faulty_batch(scenario1, monkeypatch):
+    from losca.flight.lowering import lower_scenario
+
+    _with_the_faulty_law(monkeypatch)
     return lower_scenario(scenario1, obstacle_speed=18.0, law="tests-faulty").rows(np.zeros(3, dtype=int))
 
 
@@ -184,15 +190,13 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
     so the minimum distance would stay at its last finite value: the shared kernel, against one intruder
     and several, refuses it instead (the law's own kernel too: the slow test below), and the CLI says so
     in one line and writes nothing."""
-    import losca.flight.laws as registry
     from losca.cli import main
     from losca.evaluation.encounters import draw_encounters, lower
     from losca.flight.engine import fly
     from losca.flight.lowering import lower_scenario
     from losca.seeds import generator
 
-    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    register_law(FAULTY)
+    _with_the_faulty_law(monkeypatch)
     with pytest.raises(losca.LoscaError, match=NAN_REFUSED):
         fly(lower_scenario(scenario1, obstacle_speed=18.0, law=NAN), 1, kernel="shared")
     spec = load_campaign_spec("multi-intruder-v1")
@@ -207,12 +211,10 @@ def test_a_nan_command_is_refused_not_flown(scenario1, monkeypatch, tmp_path, ca
 @pytest.mark.slow
 def test_the_laws_own_kernel_refuses_a_nan_command(scenario1, monkeypatch):
     """The same refusal from the law's own kernel for one intruder (numba compiles it: 13.5 s of a cold run)."""
-    import losca.flight.laws as registry
     from losca.flight.engine import fly
     from losca.flight.lowering import lower_scenario
 
-    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
-    register_law(FAULTY)
+    _with_the_faulty_law(monkeypatch)
     with pytest.raises(losca.LoscaError, match=NAN_REFUSED):
         fly(lower_scenario(scenario1, obstacle_speed=18.0, law=NAN), 1, kernel="specialised")
 
