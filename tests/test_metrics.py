@@ -134,3 +134,59 @@ def test_distinct_rows_are_numpys_unique_rows(seed):
     np.testing.assert_array_equal(found_rows, expected_rows)
     np.testing.assert_array_equal(found_counts, expected_counts)
     assert not np.signbit(found_rows).any()
+
+
+def _in_the_documented_order(x, y):
+    """``core.bootstrap.ordered_dot`` as its docstring states it, in Python floats."""
+    total = compensation = 0.0
+    for first in range(0, len(x), 128):
+        block = [float(a) * float(b) for a, b in zip(x[first : first + 128], y[first : first + 128])]
+        whole = len(block) - len(block) % 8
+        sums = [0.0] * 8
+        for i in range(whole):
+            sums[i % 8] += block[i]
+        part = ((sums[0] + sums[1]) + (sums[2] + sums[3])) + ((sums[4] + sums[5]) + (sums[6] + sums[7]))
+        for term in block[whole:]:
+            part += term
+        t = total + part
+        compensation += ((total - t) + part) if abs(total) >= abs(part) else ((part - t) + total)
+        total = t
+    return total + compensation
+
+
+@pytest.mark.parametrize("count", [0, 1, 7, 8, 9, 127, 128, 129, 300, 1031])
+def test_weighted_sums_are_taken_in_the_documented_order_to_the_bit(count):
+    """Every weighted sum (point estimates, replicates, the campaign's means) goes through one order of our
+    own instead of BLAS's, which depends on the CPU: a Python transcription of the documented order gives
+    the same bits, and the sum lies within 20 eps of the exact one's scale."""
+    from losca.evaluation.metrics import weighted_sum
+
+    rng = np.random.default_rng(count)
+    x, y = rng.lognormal(0.0, 2.0, count), rng.normal(0.0, 1e3, count)
+    found = weighted_sum(x, y)
+    assert found == _in_the_documented_order(x, y)
+    assert abs(found - math.fsum(x * y)) <= 20 * np.finfo(float).eps * math.fsum(np.abs(x * y))
+
+
+def test_the_weighted_bootstrap_draws_what_numpys_own_calls_draw():
+    """The weighted bootstrap's loop (compiled) resamples as the same calls of numpy's Generator would, in
+    the same order: the generator ends in the same state, and each replicate's sums are those of the
+    encounters those calls pick (summed exactly here)."""
+    from losca.evaluation.metrics import _replicates
+
+    rng = np.random.default_rng(8)
+    n = 700
+    w = rng.lognormal(0.0, 1.0, n)
+    values = np.column_stack([w * (rng.random(n) < p) for p in (0.03, 0.06, 0.0)] + [w] + [w * (rng.random(n) < 0.1), np.zeros(n), np.zeros(n)])
+    k = np.ones(n, dtype=np.int64)
+    compiled, by_hand = np.random.default_rng(3), np.random.default_rng(3)
+    found = _replicates(compiled, n, k, values, 50)
+    events = np.any(values[:, [0, 1, 4, 5]] != 0.0, axis=1)
+    event_rows, quiet = values[events], values[~events, 3]
+    for r in range(50):
+        m = by_hand.binomial(n, len(event_rows) / n)
+        picked = event_rows[by_hand.integers(0, len(event_rows), m)]
+        expected = [math.fsum(picked[:, c]) for c in range(values.shape[1])]
+        expected[3] += math.fsum(quiet[by_hand.integers(0, len(quiet), n - m)])
+        np.testing.assert_allclose(found[r], expected, rtol=1e-13, atol=0.0)
+    assert compiled.bit_generator.state == by_hand.bit_generator.state

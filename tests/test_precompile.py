@@ -87,7 +87,7 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
 def test_an_unknown_target_is_one_line_and_compiles_nothing(capsys):
     assert main(["everything"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: unknown target 'everything': choose from --ship, shared, shared-intruders, paper, theory, encounter-models"]
+    assert err == ["error: unknown target 'everything': choose from --ship, shared, shared-intruders, paper, theory, encounter-models, bootstrap"]
 
 
 @pytest.mark.slow

@@ -78,12 +78,26 @@ def _encounter_models() -> None:
     sample_tracks(load_model("fwse"), 2, 5, np.random.default_rng(0))
 
 
+def _bootstrap() -> None:
+    """The bootstrap's ordered sums (:mod:`losca.core.bootstrap`): every campaign's, ``compare``'s and
+    ``bound``'s intervals, the multinomial one (unit weights) and the weighted one."""
+    from .evaluation.metrics import ContributionCounts, risk_estimate, weighted_sum
+
+    rng = np.random.default_rng(0)
+    for weights in (np.ones(100), rng.lognormal(size=100)):
+        counts = ContributionCounts()
+        counts.add(rng.random(100) < 0.1, rng.random(100) < 0.2, weights)
+        risk_estimate(counts, rng, 10)
+    weighted_sum(np.ones(3), np.ones(3))
+
+
 TARGETS = {
     "shared": _shared_one,
     "shared-intruders": _shared_several,
     "paper": _paper,
     "theory": _theory,
     "encounter-models": _encounter_models,
+    "bootstrap": _bootstrap,
 }
 """What is compiled ahead: name -> the function that compiles it."""
 

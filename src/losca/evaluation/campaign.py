@@ -27,7 +27,7 @@ from ..jsonio import check_output_folder, write_json
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
-from .metrics import ContributionCounts, add_binned, risk_estimate
+from .metrics import ContributionCounts, add_binned, risk_estimate, weighted_sum
 
 __all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
 
@@ -270,7 +270,7 @@ class _Accumulator:
             self.histograms[arm] += np.bincount(slot, weights=w, minlength=len(MIN_DISTANCE_EDGES))
         self.weight += float(w.sum())
         for name in ("time_in_avoidance", "max_deviation_with", "extra_path_length"):
-            self.sums[name] = self.sums.get(name, 0.0) + float(w @ c[name])
+            self.sums[name] = self.sums.get(name, 0.0) + weighted_sum(w, c[name])
         for name in ("max_deviation_with", "time_in_avoidance"):
             self.maxima[name] = max(self.maxima.get(name, 0.0), float(c[name].max(initial=0.0)))
 

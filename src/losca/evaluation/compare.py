@@ -18,7 +18,7 @@ from ..flight.laws import LawChoice
 from ..flight.sensors import SensorSpec
 from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, check_draws, draw_encounters, lower
-from .metrics import ContributionCounts, add_binned, risk_estimate
+from .metrics import ContributionCounts, add_binned, risk_estimate, weighted_sum
 
 __all__ = ["LawResult", "compare_laws"]
 
@@ -99,9 +99,9 @@ def compare_laws(
             flags = (spec.nmac(result), spec.nmac(unavoided), spec.lowc(result), spec.lowc(unavoided))
             s.counts.add(flags[0], flags[1], w, flags[2], flags[3])
             add_binned(s.by_speed, spec.bins.obstacle_speed, draws.obstacle_speed, w, flags)
-            s.time_in_avoidance += float(w @ result.time_in_avoidance)
-            s.max_deviation += float(w @ result.max_deviation)
-            s.extra_path += float(w @ result.extra_path_length)
+            s.time_in_avoidance += weighted_sum(w, result.time_in_avoidance)
+            s.max_deviation += weighted_sum(w, result.max_deviation)
+            s.extra_path += weighted_sum(w, result.extra_path_length)
             s.weight += float(w.sum())
             flown += count
             if progress:

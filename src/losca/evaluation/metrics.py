@@ -13,6 +13,9 @@ The confidence intervals are percentile intervals of the nonparametric (paired) 
 the same contribution (w nmac_with, w nmac_without) are exchangeable, so resampling N encounters is exactly
 a multinomial draw over the distinct contributions: exact, and with unit weights only four groups.
 With importance weights the bootstrap resamples encounters, weights and all (the weighted bootstrap).
+
+Every weighted sum is taken in one fixed order (:func:`weighted_sum`, :mod:`losca.core.bootstrap`), not
+by BLAS, whose order depends on the CPU's kernel: these sums do not change with the machine's BLAS.
 """
 
 from __future__ import annotations
@@ -22,7 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ContributionCounts", "RiskEstimate", "add_binned", "risk_estimate"]
+from ..core.bootstrap import column_sums, ordered_dot, sparse_replicates
+
+__all__ = ["ContributionCounts", "RiskEstimate", "add_binned", "risk_estimate", "weighted_sum"]
 
 CONFIDENCE = 0.95
 N_BOOTSTRAP = 2000
@@ -145,23 +150,24 @@ encounters with an NMAC or a LoWC in either arm (binomial), which of those (unif
 others (uniformly, for the sum of weights): the same resampling of N encounters, at O(N) per replicate."""
 
 
+def weighted_sum(weights: np.ndarray, values: np.ndarray) -> float:
+    """sum of weights[i] * values[i], in :func:`~losca.core.bootstrap.ordered_dot`'s order (not BLAS's)."""
+    w, v = np.ascontiguousarray(weights, dtype=float), np.ascontiguousarray(values, dtype=float)
+    return float(ordered_dot(w, v, 0, w.size))
+
+
 def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
     """``size`` bootstrap replicates of the column sums of ``values`` (one row per group, ``k`` encounters each)."""
     if k.size <= MULTINOMIAL_GROUPS:
+        columns = np.ascontiguousarray(values.T)
         chunk = max(1, min(size, 10_000_000 // k.size))  # bounds the (replicates x groups) count matrix
-        return np.concatenate([rng.multinomial(n, k / n, size=min(chunk, size - done)) @ values for done in range(0, size, chunk)])
+        return np.concatenate(
+            [column_sums(rng.multinomial(n, k / n, size=min(chunk, size - done)).astype(float), columns) for done in range(0, size, chunk)]
+        )
     events = np.any(values[:, [0, 1, 4, 5]] != 0.0, axis=1)
-    event_rows = np.repeat(values[events], k[events], axis=0)
-    quiet_w = np.repeat(values[~events, 3], k[~events])
-    n_events = event_rows.shape[0]
-    out = np.zeros((size, values.shape[1]))
-    for r in range(size):
-        m = rng.binomial(n, n_events / n) if n_events else 0
-        if m:
-            out[r] = np.bincount(rng.integers(0, n_events, m), minlength=n_events) @ event_rows
-        if n - m and quiet_w.size:
-            out[r, 3] += quiet_w.take(rng.integers(0, quiet_w.size, n - m)).sum()
-    return out
+    event_columns = np.ascontiguousarray(np.repeat(values[events], k[events], axis=0).T)
+    quiet_w = np.ascontiguousarray(np.repeat(values[~events, 3], k[~events]))
+    return sparse_replicates(rng, n, event_columns, quiet_w, 3, size)
 
 
 def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -185,7 +191,7 @@ def risk_estimate(
     if n == 0:
         return RiskEstimate(0, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, nan, nan, nan, nan, confidence, 0)
     values = np.column_stack([a, b, c, w, la, lb, lc])
-    totals = values.T @ k
+    totals = column_sums(k.astype(float)[None, :], np.ascontiguousarray(values.T))[0]
     r = _replicates(rng, n, k, values, n_bootstrap)
     ra, rb, rc, rw, rla, rlb, rlc = r.T
     total_a, total_b, total_c, total_w, total_la, total_lb, total_lc = (float(v) for v in totals)
@@ -217,6 +223,6 @@ def risk_estimate(
         induced_nmac_ci=_interval(rc, confidence),
         confidence=confidence,
         bootstrap_replicates=n_bootstrap,
-        effective_sample_size=total_w**2 / float((w * w) @ k),
+        effective_sample_size=total_w**2 / weighted_sum(k, w * w),
         lowc=lowc,
     )
