@@ -81,14 +81,13 @@ def _encounter_models() -> None:
 def _bootstrap() -> None:
     """The bootstrap's ordered sums (:mod:`losca.core.bootstrap`): every campaign's, ``compare``'s and
     ``bound``'s intervals, the multinomial one (unit weights) and the weighted one."""
-    from .evaluation.metrics import ContributionCounts, risk_estimate, weighted_sum
+    from .evaluation.metrics import ContributionCounts, risk_estimate
 
     rng = np.random.default_rng(0)
     for weights in (np.ones(100), rng.lognormal(size=100)):
         counts = ContributionCounts()
         counts.add(rng.random(100) < 0.1, rng.random(100) < 0.2, weights)
-        risk_estimate(counts, rng, 10)
-    weighted_sum(np.ones(3), np.ones(3))
+        risk_estimate(counts, rng, 10)  # its effective sample size takes a weighted_sum too
 
 
 TARGETS = {
