@@ -103,6 +103,48 @@ def test_simulation_and_analysis_do_not_import_plotting_or_the_cli():
             assert not bad, f"{module} imports {bad}"
 
 
+BLAS_PRODUCTS = ("dot", "vdot", "inner", "matmul", "tensordot", "einsum")
+
+
+def test_no_product_goes_through_blas():
+    """numpy hands ``@``, ``dot`` and their kin to BLAS (or to einsum's CPU-dispatched loops), whose kernel
+    and so whose last bits depend on the CPU; every sum and product in the package is written out in an
+    order of its own (docs/develop.md, "Determinism")."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.MatMult):
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno} @")
+            elif isinstance(node, ast.Attribute) and node.attr in BLAS_PRODUCTS:
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.attr}")
+    assert not found
+
+
+NUMPY_TRANSCENDENTALS = (
+    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh", "exp", "exp2", "expm1",
+    "log", "log2", "log10", "log1p", "power", "float_power", "cbrt", "angle",
+)  # fmt: skip
+OUTSIDE_RESULTS = {
+    "report": "figures: what they draw, not what is reported",
+    "sixdof.py": "the airframe's frequency response, fitted with LAPACK's least squares (its last bits are the platform's anyway)",
+    "cli.py": "sixdof-loop's response formatted for printing",
+    "bench.py": "the timed batches' set-up",
+}
+
+
+def test_results_take_their_angles_from_the_c_library():
+    """numpy's SIMD loops for these functions give other last bits on CPUs with AVX-512 (numpy/numpy#23523);
+    every result path calls them through :mod:`losca.core.libm` or ``math``."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.relative_to(PACKAGE).parts[0] in OUTSIDE_RESULTS:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Attribute) and node.attr in NUMPY_TRANSCENDENTALS and isinstance(node.value, ast.Name) and node.value.id == "np":
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno} np.{node.attr}")
+    assert not found
+
+
 PUBLIC_MODULES = (
     "losca",
     "losca.flight.engine",

@@ -48,8 +48,8 @@ def closest_approach(rel_pos: np.ndarray, rel_vel: np.ndarray) -> tuple[float, f
     """
     r = np.asarray(rel_pos, dtype=float)
     v = np.asarray(rel_vel, dtype=float)
-    vv = float(v @ v)
-    t_cpa = max(0.0, -float(r @ v) / vv) if vv > 0.0 else 0.0
+    vv = float(v[0] * v[0] + v[1] * v[1])
+    t_cpa = max(0.0, -float(r[0] * v[0] + r[1] * v[1]) / vv) if vv > 0.0 else 0.0
     return float(np.hypot(*(r + t_cpa * v))), t_cpa
 
 
@@ -72,7 +72,7 @@ def min_miss_heading(bearing: float, rng: float, uav_heading: float, uav_speed: 
         for offset in (math.pi - math.asin(s), math.asin(s)):
             heading = wrap_angle(bearing + offset)
             v = speed * np.array([math.cos(heading), math.sin(heading)]) - v_r
-            if float(r @ v) < 0.0:
+            if float(r[0] * v[0] + r[1] * v[1]) < 0.0:
                 return heading
 
     def miss(heading: float) -> float:

@@ -23,7 +23,7 @@ from pydantic import Discriminator, Field, Tag, model_validator
 
 from .. import defaults as D
 from ..core import engine as K
-from ..core import switching
+from ..core import libm, switching
 from ..core.geometry import wrap_angle
 from ..core.kinematics import propagate_arc
 from ..errors import ParameterError, check_integer
@@ -543,9 +543,9 @@ def _start_of(spec: CampaignSpec, tcpa: np.ndarray, miss: np.ndarray, relative_h
     nominal track is at ``tcpa`` [s] with signed ``miss`` [m] (+: on the left of the relative velocity)."""
     at_cpa = nominal_states(spec, tcpa)
     psi_r = at_cpa[:, 2]
-    v_r = at_cpa[:, 3:4] * np.column_stack([np.cos(psi_r), np.sin(psi_r)])
+    v_r = at_cpa[:, 3:4] * np.column_stack([libm.cos(psi_r), libm.sin(psi_r)])
     psi_o = _wrapped(psi_r + relative_heading)
-    v_o = speed[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
+    v_o = speed[:, None] * np.column_stack([libm.cos(psi_o), libm.sin(psi_o)])
     rel = v_o - v_r
     norm = np.hypot(rel[:, 0], rel[:, 1])
     parallel = norm < 1e-9
@@ -575,7 +575,7 @@ def _lower_model(spec: CampaignSpec, draws: EncounterDraws, uav: np.ndarray, sta
     )  # fmt: skip
     first = draws.track[:, 0, :]
     step = draws.track[:, 1, :] - first
-    x0 = initial_states({**state, "x_o": first[:, 0], "y_o": first[:, 1], "psi_o": np.arctan2(step[:, 1], step[:, 0])}, n)
+    x0 = initial_states({**state, "x_o": first[:, 0], "y_o": first[:, 1], "psi_o": libm.arctan2(step[:, 1], step[:, 0])}, n)
     return Batch(
         guidance.law, x0, run, uav, obstacle, guidance.switch, guidance.sensor, guidance.params,
         draws.schedule_t, draws.schedule_w, spec.n_steps, draws.seeds, draws.track,

@@ -38,6 +38,7 @@ import numpy as np
 from pydantic import Field, model_validator
 from scipy.special import ellipe
 
+from ..core import libm
 from ..errors import LoscaError
 from ..mitll import BUILTIN_MODELS, load_model, sample_tracks
 from ..mitll.tracks import FOOT
@@ -232,7 +233,7 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, own
         if pending.size == 0:
             break
         psi = rng.uniform(-math.pi, math.pi, pending.size)
-        vrel = np.sqrt(np.maximum(v1**2 + v2[pending] ** 2 - 2 * v1 * v2[pending] * np.cos(psi) + rate2[pending] ** 2, 0.0))
+        vrel = np.sqrt(np.maximum(v1**2 + v2[pending] ** 2 - 2 * v1 * v2[pending] * libm.cos(psi) + rate2[pending] ** 2, 0.0))
         ok = rng.random(pending.size) * vmax[pending] < vrel
         relative[pending[ok]] = psi[ok]
         pending = pending[~ok]
@@ -246,11 +247,11 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, own
     weight = relative_speed_norm(v1, v2, rate2, e.weight_formula) * hmd_w * vmd_w
 
     psi_o = own[2] + relative
-    alpha = psi_o - np.arctan2(step[:, 1], step[:, 0])
-    ca, sa = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+    alpha = psi_o - libm.arctan2(step[:, 1], step[:, 0])
+    ca, sa = libm.cos(alpha)[:, None], libm.sin(alpha)[:, None]
     dx = track[:, :, 0] - at_cpa[:, None, 0]
     dy = track[:, :, 1] - at_cpa[:, None, 1]
-    vo = v2[:, None] * np.column_stack([np.cos(psi_o), np.sin(psi_o)])
+    vo = v2[:, None] * np.column_stack([libm.cos(psi_o), libm.sin(psi_o)])
     vr = v1 * np.array([math.cos(own[2]), math.sin(own[2])])
     rel = vo - vr
     norm = np.hypot(rel[:, 0], rel[:, 1])
@@ -267,8 +268,8 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, own
     a = placed[:, :-1, :2] - ownship[None, :-1, :2]
     b = placed[:, 1:, :2] - ownship[None, 1:, :2]
     chord = b - a
-    cc = np.einsum("nki,nki->nk", chord, chord)
-    frac = np.clip(-np.einsum("nki,nki->nk", a, chord) / np.where(cc > 0, cc, 1.0), 0.0, 1.0)
+    cc = chord[..., 0] * chord[..., 0] + chord[..., 1] * chord[..., 1]
+    frac = np.clip(-(a[..., 0] * chord[..., 0] + a[..., 1] * chord[..., 1]) / np.where(cc > 0, cc, 1.0), 0.0, 1.0)
     closest = a + frac[..., None] * chord
     dist = np.hypot(closest[..., 0], closest[..., 1])
     k = np.argmin(dist, axis=1)
@@ -280,7 +281,7 @@ def _candidates(spec, model, n: int, horizon: int, rng: np.random.Generator, own
         "accepted": accept_v & accept_cpa,
         "track": placed,
         "miss_distance": hmd,
-        "relative_heading": np.angle(np.exp(1j * relative)),
+        "relative_heading": libm.wrapped(relative),
         "obstacle_speed": v2,
         "detection_range": detection,
         "weight": weight,

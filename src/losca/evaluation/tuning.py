@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import libm
 from ..errors import ParameterError, check_integer, check_number
 from ..flight.laws import LawChoice, get_law, make_law
 from ..seeds import generator
@@ -96,7 +97,7 @@ def _aggregate(per_spec: dict, floors: dict) -> tuple[float, float]:
     rr = [max(v["risk_ratio"], floors[s]) for s, v in per_spec.items()]
     if any(not math.isfinite(r) for r in rr):
         return math.nan, math.nan
-    return float(np.exp(np.mean(np.log(rr)))), float(np.mean([v["extra_path_length_mean"] for v in per_spec.values()]))
+    return math.exp(float(np.mean(libm.log(rr)))), float(np.mean([v["extra_path_length_mean"] for v in per_spec.values()]))
 
 
 def _pareto(points: list[dict]) -> None:

@@ -29,6 +29,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..core import libm
 from ..core.bayesnet import transition_walk
 from ..errors import LoscaError, ParameterError, check_integer, check_number
 from .model import EncounterModel
@@ -257,11 +258,11 @@ def _sample_rows(model, n, duration, rng, index, conditioning, prior) -> dict[st
     speed = values[:, index["v"]][:, None] * KNOT + np.concatenate([np.zeros((n, 1)), np.cumsum(vdot[:, :-1], axis=1)], axis=1)
     heading_raw = np.concatenate([np.zeros((n, 1)), np.cumsum(omega[:, :-1], axis=1)], axis=1)
     h = values[:, index["L"]][:, None] * FOOT + np.concatenate([np.zeros((n, 1)), np.cumsum(hdot[:, :-1], axis=1)], axis=1)
-    step_x = speed[:, :-1] * np.cos(heading_raw[:, :-1])
-    step_y = speed[:, :-1] * np.sin(heading_raw[:, :-1])
+    step_x = speed[:, :-1] * libm.cos(heading_raw[:, :-1])
+    step_y = speed[:, :-1] * libm.sin(heading_raw[:, :-1])
     zero = np.zeros((n, 1))
     x = np.concatenate([zero, np.cumsum(step_x, axis=1)], axis=1)
     y = np.concatenate([zero, np.cumsum(step_y, axis=1)], axis=1)
-    heading = np.angle(np.exp(1j * heading_raw))
+    heading = libm.wrapped(heading_raw)
     heading = np.where(heading <= -math.pi, math.pi, heading)
     return {"x": x, "y": y, "h": h, "speed": speed, "heading": heading, "vertical_rate": hdot, "turn_rate": omega}

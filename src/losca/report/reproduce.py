@@ -16,7 +16,7 @@ from ..flight.sim import SimulationResult, simulate
 from ..jsonio import write_json
 from ..scenarios import load_scenario
 from ..scenarios.schema import Scenario
-from ..theory.certificate import Certificate, CertificateInputs, certify
+from ..theory.certificate import Certificate, CertificateInputs, certify, quadratic_form
 from . import plots
 
 __all__ = ["Claim", "Reproduction", "reproduce", "PAPER_OBSTACLE_SPEEDS"]
@@ -115,10 +115,8 @@ def _claims(s1, s2, cert: Certificate, scenario1: Scenario, scenario2: Scenario)
             _verdict(c.conditions["(10)"].holds),
         ),
     ]
-    a, b = np.array(c.P), c.omega_radius
-    x0 = np.array(c.x0)
-    level = float(x0 @ a @ x0)
-    strict_level = float(c.eig_P[0]) * b * b
+    level = quadratic_form(c.P, c.x0)
+    strict_level = float(c.eig_P[0]) * c.omega_radius * c.omega_radius
     claims.append(
         Claim(
             "App. A",

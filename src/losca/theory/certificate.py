@@ -133,6 +133,14 @@ def lyapunov_matrices(k: float, vr: float, vr_min: float, dd: float) -> tuple[np
 MODES = ("paper", "strict")
 
 
+def quadratic_form(P, x) -> float:
+    """x' P x for a 2 x 2 P, written out in one order (as ``(x @ P) @ x`` reads) rather than through BLAS,
+    whose kernel and so whose last bits depend on the CPU."""
+    row0 = x[0] * P[0][0] + x[1] * P[1][0]
+    row1 = x[0] * P[0][1] + x[1] * P[1][1]
+    return float(row0 * x[0] + row1 * x[1])
+
+
 def _level_set_radius(P: np.ndarray, x1: float, level: float) -> float:
     """Largest x2 > 0 with [x1, x2] P [x1, x2]' <= level (NaN if there is none)."""
     a, b, c = P[1, 1], 2.0 * P[0, 1] * x1, P[0, 0] * x1 * x1 - level
@@ -213,7 +221,7 @@ def certify(inputs: CertificateInputs | None = None, mode: str = "paper") -> Cer
     if c.eta0 is not None and c.detection_radius is not None:
         x0 = [c.eta0 / c.dd, 1.0 / c.detection_radius]
         x0_norm = math.hypot(*x0)
-        x0_level = float(np.array(x0) @ P @ np.array(x0)) if strict else x0_norm**2
+        x0_level = quadratic_form(P, x0) if strict else x0_norm**2
         statement8 = "x(t0)' P x(t0) <= lambda_min(P) (c_d/d_d)^2" if strict else "||[eta(t0)/d_d, 1/R]|| <= c_d/d_d"
         conditions["(8)"] = Condition("(8)", statement8, x0_level <= level, level - x0_level)
     if c.eta0 is not None:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .. import defaults as D
+from ..core import libm
 from ..errors import ParameterError, check_integer, check_number, check_numbers
 from ..evaluation.encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
 from ..flight.engine import run_batch
@@ -99,7 +100,7 @@ def empirical_worst_case(radii: np.ndarray, speeds: np.ndarray, headings: int = 
     uav_speed = D.UAV_SPEED
     rel = np.linspace(-math.pi, math.pi, headings, endpoint=False)
     rr, vv, hh = np.meshgrid(radii, speeds, rel, indexing="ij")
-    closing = np.hypot(vv * np.cos(hh) - uav_speed, vv * np.sin(hh))
+    closing = np.hypot(vv * libm.cos(hh) - uav_speed, vv * libm.sin(hh))
     lead = np.where(closing > 1e-6, 1.2 * rr / np.maximum(closing, 1e-6) + 20.0, 60.0)
     tcpa = np.minimum(lead, LEAD_MAX)
     spec = _encounter_spec(HORIZON)
