@@ -14,11 +14,12 @@ import pytest
 
 from losca import LoscaError, ScenarioError
 from losca.core.engine import RECORD_COLUMNS, RUN, SUMMARY
-from losca.evaluation.campaign import plan_campaign, read_shard, run_campaign, shard_path
+from losca.evaluation.campaign import plan_campaign, read_shard, report_markdown, run_campaign, shard_path, write_shard
 from losca.evaluation.encounters import builtin_campaign_ids, campaign_from_dict, draw_encounters, load_campaign_spec, lower
 from losca.flight.engine import run_batch
 from losca.flight.lowering import lower_scenario
 from losca.flight.sim import fly_single
+from losca.provenance import platform_line, platform_record
 from losca.scenarios import _builtin_files
 from tests.conftest import losca_cli, run
 
@@ -155,6 +156,23 @@ def test_corrupted_and_truncated_shards_are_recomputed(tmp_path, name):
     assert (out / "summary.json").read_bytes() == reference
 
 
+def test_the_summary_names_the_platform_that_flew_each_shard(tmp_path):
+    """A shard records the platform of the process that flew it (a Dask worker's own); the summary and its
+    tables (tables.md) list each distinct one with its shards and encounters, in the order of its first shard."""
+    plan = plan_campaign(_small(), 700, 5)
+    out = tmp_path / "c"
+    run_campaign(plan, out, workers=1)
+    here = platform_record()
+    assert json.loads((out / "summary.json").read_text())["flown_on"] == [{**here, "shards": 3, "encounters": 700}]
+    elsewhere = {**here, "numpy_simd": "X86_V3 X86_V4", "libc": "glibc 2.28"}
+    write_shard(shard_path(out, 1), read_shard(shard_path(out, 1), plan.fingerprint, 1, 300), plan.fingerprint, 1, elsewhere)
+    result = run_campaign(plan, out, workers=1, resume=True)
+    assert result.reused_shards == 3 and result.computed_shards == 0
+    assert result.summary["flown_on"] == [{**here, "shards": 2, "encounters": 400}, {**elsewhere, "shards": 1, "encounters": 300}]
+    tables = report_markdown(result.summary)
+    assert f"| 2 | 400 | {platform_line(here)} |" in tables and "(SIMD: X86_V3 X86_V4)" in tables and "glibc 2.28 |" in tables
+
+
 def test_resume_refuses_another_campaign(tmp_path):
     out = tmp_path / "c"
     run_campaign(plan_campaign(_small(), 300, 1), out, workers=1)
@@ -191,10 +209,10 @@ def test_resume_refuses_shards_of_another_version(tmp_path, monkeypatch):
     run_campaign(plan, out, workers=1)
     manifest = json.loads((out / "campaign.json").read_text())
     assert manifest["losca"] == __version__ and manifest["manifest"]["losca"] == __version__
-    assert manifest["manifest"]["format"] == "losca-shard-2"
+    assert manifest["manifest"]["format"] == "losca-shard-3"
     manifest["losca"] = "0.1.0"
     (out / "campaign.json").write_text(json.dumps(manifest))
-    message = f"made by losca '0.1.0' (format 'losca-shard-2'), this is losca {__version__}"
+    message = f"made by losca '0.1.0' (format 'losca-shard-3'), this is losca {__version__}"
     with pytest.raises(LoscaError, match=re.escape(message)):
         run_campaign(plan, out, workers=1, resume=True)
     import losca.evaluation.campaign as campaign_module

@@ -24,6 +24,7 @@ from ..errors import LoscaError, ParameterError, check_integer, check_path
 from ..extras import require
 from ..flight.engine import BatchSummary, available_threads, run_batch
 from ..jsonio import check_output_folder, write_json
+from ..provenance import platform_line, platform_record
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
@@ -31,7 +32,7 @@ from .metrics import ContributionCounts, add_binned, risk_estimate, weighted_sum
 
 __all__ = ["CampaignPlan", "CampaignResult", "compute_shard", "plan_campaign", "run_campaign", "summarise"]
 
-SHARD_FORMAT = "losca-shard-2"
+SHARD_FORMAT = "losca-shard-3"
 MAX_ENCOUNTERS = 10**9
 """The largest campaign (paired encounters): about 3 days at today's speed on two cores."""
 ARMS = ("with", "without")
@@ -133,6 +134,11 @@ def compute_shard(
     return fly_shard(spec, draw_shard(spec, seed, index, start, count), threads, progress)
 
 
+def _shard_on_worker(spec_json: str, seed: int, index: int, start: int, count: int) -> tuple[dict, dict]:
+    """:func:`compute_shard` on one thread, with the worker's :func:`~losca.provenance.platform_record`."""
+    return compute_shard(spec_json, seed, index, start, count, 1), platform_record()
+
+
 def draw_shard(spec: CampaignSpec, seed: int, index: int, start: int, count: int) -> tuple:
     """A shard's draws and both arms lowered (the first half of :func:`compute_shard`; arguments as there)."""
     draws = draw_encounters(spec, generator(seed, index), start, count)
@@ -193,14 +199,16 @@ def shard_path(out: Path, index: int) -> Path:
     return out / "shards" / f"shard-{index:06d}.parquet"
 
 
-def write_shard(path: Path, columns: dict, fingerprint: str, index: int) -> None:
-    """Write atomically: a temporary file in the same folder, then a rename."""
+def write_shard(path: Path, columns: dict, fingerprint: str, index: int, platform: dict) -> None:
+    """Write atomically: a temporary file in the same folder, then a rename. ``platform``: the
+    :func:`~losca.provenance.platform_record` of the process that flew it."""
     metadata = {
         "losca.format": SHARD_FORMAT,
         "losca.fingerprint": fingerprint,
         "losca.shard": str(index),
         "losca.rows": str(len(columns["index"])),
         "losca.checksum": _checksum(columns),
+        "losca.flown_on": json.dumps(platform, sort_keys=True),
     }
     pa = require("pyarrow", "campaign shards")
     pq = require("pyarrow.parquet", "campaign shards")
@@ -229,9 +237,33 @@ def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | N
     expected = {"losca.fingerprint": fingerprint, "losca.shard": str(index), "losca.rows": str(count)}
     if any(meta.get(k) != v for k, v in expected.items()) or table.num_rows != count:
         return None
-    if meta.get("losca.checksum") != _checksum(columns):
+    if meta.get("losca.checksum") != _checksum(columns) or not _platform_recorded(meta.get("losca.flown_on")):
         return None
     return columns
+
+
+def _platform_recorded(text: str | None) -> bool:
+    try:
+        return isinstance(json.loads(text), dict)
+    except (TypeError, ValueError):
+        return False
+
+
+def shard_flown_on(path: Path) -> dict:
+    """The platform record a valid shard was written with (:func:`write_shard`)."""
+    pq = require("pyarrow.parquet", "campaign shards")
+    return json.loads(pq.read_schema(path).metadata[b"losca.flown_on"])
+
+
+def flown_on(records: list[dict], counts: list[int]) -> list[dict]:
+    """Each distinct platform record among a campaign's shards, in the order of its first shard, with the
+    shards and encounters it flew."""
+    groups: dict[str, dict] = {}
+    for record, count in zip(records, counts):
+        group = groups.setdefault(json.dumps(record, sort_keys=True), {**record, "shards": 0, "encounters": 0})
+        group["shards"] += 1
+        group["encounters"] += count
+    return list(groups.values())
 
 
 # ---- summary ---------------------------------------------------------------------------------------
@@ -571,9 +603,9 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
         progress(done, plan.n)
     spec_json = plan.spec.model_dump_json()
 
-    def finished(index: int, columns: dict) -> None:
+    def finished(index: int, columns: dict, platform: dict) -> None:
         nonlocal done, within
-        write_shard(shard_path(out, index), columns, fingerprint, index)
+        write_shard(shard_path(out, index), columns, fingerprint, index, platform)
         done += len(columns["index"])
         within = 0
         if progress:
@@ -594,16 +626,16 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
                 drawn = upcoming.result()
                 if position + 1 < len(todo):
                     upcoming = drawer.submit(draw_shard, plan.spec, plan.seed, *todo[position + 1])
-                finished(index, fly_shard(plan.spec, drawn, workers, chunk_done))
+                finished(index, fly_shard(plan.spec, drawn, workers, chunk_done), platform_record())
     else:
         from dask.distributed import as_completed
 
         futures = {
-            client.submit(compute_shard, spec_json, plan.seed, i, s, c, 1, key=f"losca-{fingerprint[:12]}-{i}"): i
+            client.submit(_shard_on_worker, spec_json, plan.seed, i, s, c, key=f"losca-{fingerprint[:12]}-{i}"): i
             for i, s, c in todo
         }
         for future in as_completed(futures):
-            finished(futures[future], future.result())
+            finished(futures[future], *future.result())
 
     def in_order():
         for index, _, count in plan.shards:
@@ -613,6 +645,7 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
             yield columns
 
     summary = summarise(plan, in_order())
+    summary["flown_on"] = flown_on([shard_flown_on(shard_path(out, index)) for index, _, _ in plan.shards], [c for _, _, c in plan.shards])
     write_json(out / "summary.json", summary)
     return CampaignResult(plan, out, summary, len(todo), reused, recomputed)
 
@@ -666,4 +699,7 @@ def report_markdown(summary: dict) -> str:
                 f"| {_fmt(r['risk_ratio'])} | [{_fmt(r['risk_ratio_ci'][0])}, {_fmt(r['risk_ratio_ci'][1])}] |"
             )
         lines.append("")
+    lines += ["## Flown on", "", "| shards | encounters | platform |", "|---|---|---|"]
+    lines += [f"| {g['shards']} | {g['encounters']} | {platform_line(g)} |" for g in s.get("flown_on", [])]
+    lines.append("")
     return "\n".join(lines)

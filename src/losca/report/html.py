@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..errors import LoscaError
 from ..extras import require
+from ..provenance import platform_line
 from ..version import __version__
 
 __all__ = ["write_report"]
@@ -106,6 +107,8 @@ def _campaign(folder: Path, go):
         ["mean extra path [m]", summary["extra_path_length_mean"]],
     ]
     sections = [("Risk ratio", _table(["quantity", "value"], overall, "overall"))]
+    if "flown_on" in summary:
+        sections.append(("Flown on", _table(["shards", "encounters", "platform"], [[g["shards"], g["encounters"], platform_line(g)] for g in summary["flown_on"]], "flown-on")))
     figures = []
     for key, title, unit in (("by_obstacle_speed", "obstacle speed", "m/s"), ("by_detection_range", "detection range", "m")):
         rows = summary[key]
@@ -207,7 +210,7 @@ def write_report(folder: Path, target: Path) -> str:
         f'<div class="plot">{pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=f"plot-{k}", config={"displaylogo": False})}</div>'
         for k, fig in enumerate(figures)
     )
-    versions = {"losca": __version__, "plotly": plotly.__version__, "python": platform.python_version(), "folder": str(folder.resolve())}
+    versions = {"losca (this report)": __version__, "plotly (this report)": plotly.__version__, "python (this report)": platform.python_version(), "folder": str(folder.resolve())}
     body = "".join(f"<h2>{html.escape(name)}</h2>{content}" for name, content in sections)
     meta = _table(["parameter", "value"], [[k, v] for k, v in {**parameters, **versions}.items()], "versions")
     page = (
