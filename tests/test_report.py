@@ -1,11 +1,13 @@
 """The HTML report: self-contained (no network fetch), and checked in a real headless browser."""
 
+import html
 import json
 import shutil
 
 import pytest
 
 from losca.cli import main
+from losca.provenance import platform_line, platform_record
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 DRIVER = shutil.which("chromedriver")
@@ -32,6 +34,16 @@ def test_reports_are_self_contained(folders):
         after_library = page.split("</script>", 1)[1]
         assert "<script src=" not in page and 'href="http' not in after_library and "cdn.plot.ly" not in after_library
         assert "Run and versions" in page and "losca" in page
+
+
+def test_each_report_names_the_platform_its_run_was_flown_on(folders):
+    """The run's platform as its output recorded it (a campaign's per shard), apart from the report's own versions."""
+    line = html.escape(platform_line(platform_record()))
+    for name in ("reproduce", "campaign", "compare"):
+        page = (folders[name] / "report.html").read_text()
+        assert line in page and "python (this report)" in page, name
+    assert "<h2>Flown on</h2>" in (folders["campaign"] / "report.html").read_text()
+    assert f"Flown on: {platform_line(platform_record())}." in (folders["compare"] / "compare.md").read_text()
 
 
 def test_report_refuses_a_folder_it_cannot_read(tmp_path, capsys):

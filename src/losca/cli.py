@@ -581,6 +581,7 @@ def compare(
     from .flight.laws import parse_laws
     from .flight.sensors import sensor_profile
     from .jsonio import write_json
+    from .provenance import platform_record
 
     if figures:
         require("matplotlib", "the Pareto figure", "or pass --no-figures")
@@ -595,7 +596,7 @@ def compare(
 
     def write():
         folder.mkdir(parents=True, exist_ok=True)
-        written = [write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data})]
+        written = [write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data, "flown_on": platform_record()})]
         table = folder / "compare.md"
         table.write_text(text + "\n", encoding="utf-8")
         written.append(table)

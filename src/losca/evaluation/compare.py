@@ -16,6 +16,7 @@ from ..errors import ParameterError
 from ..flight.engine import run_batch
 from ..flight.laws import LawChoice
 from ..flight.sensors import SensorSpec
+from ..provenance import platform_line, platform_record
 from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, check_draws, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate, weighted_sum
@@ -148,4 +149,5 @@ def compare_markdown(spec: CampaignSpec, sensor_name: str, n: int, seed: int, re
     if results and well_clear:
         ess = results[0].summary["effective_sample_size"]
         lines += ["", f"Importance-weighted encounters: effective sample size {ess:.0f} of {n}."]
+    lines += ["", f"Flown on: {platform_line(platform_record())}."]
     return "\n".join(lines)

@@ -57,6 +57,11 @@ def _ci(value, ci) -> str:
     return f"{_number(value)} [{_number(ci[0])}, {_number(ci[1])}]"
 
 
+def _flown_on(record_holder: dict) -> dict:
+    """The run's own platform, where its output recorded one (``flown_on``)."""
+    return {"flown on": platform_line(record_holder["flown_on"])} if "flown_on" in record_holder else {}
+
+
 def _reproduce(folder: Path, go):
     summary = _load(folder / "summary.json")
     figures, sections = [], []
@@ -79,7 +84,7 @@ def _reproduce(folder: Path, go):
             fig.add_hline(y=case["safety_distance"], line={"color": "red"}, annotation_text="d_sf")
             fig.update_layout(title=f"{case['scenario']}, {label}: distance", xaxis_title="t [s]", yaxis_title="d [m]")
             figures.append(fig)
-    return "Reproduction of Cichella et al. (2017)", figures, sections, {}
+    return "Reproduction of Cichella et al. (2017)", figures, sections, _flown_on(summary)
 
 
 def _campaign(folder: Path, go):
@@ -170,7 +175,7 @@ def _compare(folder: Path, go):
             marker={"symbol": "square" if s["full_info"] else "circle"},
         )  # fmt: skip
     fig.update_layout(title="Risk ratio against mean maximum deviation (95% CI; squares: full-info)", xaxis_title="mean max deviation [m]", yaxis_title="risk ratio")
-    parameters = {"spec": data["spec"], "sensor": data["sensor"], "n": data["n"], "seed": data["seed"], "losca (run)": data.get("losca")}
+    parameters = {"spec": data["spec"], "sensor": data["sensor"], "n": data["n"], "seed": data["seed"], "losca (run)": data.get("losca"), **_flown_on(data)}
     return f"Law comparison on {data['spec']}, sensor {data['sensor']}", [fig], sections, parameters
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from .. import defaults as D
 from ..flight.sim import SimulationResult, simulate
 from ..jsonio import write_json
+from ..provenance import platform_record
 from ..scenarios import load_scenario
 from ..scenarios.schema import Scenario
 from ..theory.certificate import Certificate, CertificateInputs, certify, quadratic_form
@@ -61,6 +62,7 @@ class Reproduction:
             "cases": cases,
             "certificate": self.certificate.to_dict(),
             "claims": [vars(c) for c in self.claims],
+            "flown_on": platform_record(),
         }
 
 
