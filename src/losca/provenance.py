@@ -23,9 +23,8 @@ def _numpy_simd() -> str:
     return " ".join(name for name in getattr(umath, "__cpu_dispatch__", ()) if features.get(name)) or "none"
 
 
-@functools.cache
 def platform_record() -> dict[str, str]:
-    """This process's platform as far as results depend on it.
+    """This process's platform as far as results depend on it (a new dict at every call).
 
     Returns
     -------
@@ -35,6 +34,11 @@ def platform_record() -> dict[str, str]:
         (numpy's dispatched SIMD targets found on this CPU) and ``numba_svml`` (whether numba vectorises
         with Intel's SVML).
     """
+    return dict(_platform())
+
+
+@functools.cache
+def _platform() -> dict[str, str]:
     import llvmlite
     import numba
     import numpy
