@@ -46,6 +46,28 @@ def test_each_report_names_the_platform_its_run_was_flown_on(folders):
     assert f"Flown on: {platform_line(platform_record())}." in (folders["compare"] / "compare.md").read_text()
 
 
+@pytest.mark.parametrize(
+    ("name", "file", "damage", "says"),
+    [
+        ("campaign", "summary.json", lambda d: d.pop("risk_ratio"), "field 'risk_ratio' missing"),
+        ("campaign", "summary.json", lambda d: d.update(flown_on=[{"shards": 1}]), "field 'encounters' missing"),
+        ("compare", "compare.json", lambda d: d.update(laws=[1, 2]), "AttributeError"),
+        ("reproduce", "summary.json", lambda d: d.update(cases=None), "TypeError"),
+    ],
+)
+def test_a_damaged_output_is_one_line_and_writes_nothing(tmp_path, capsys, folders, name, file, damage, says):
+    folder = tmp_path / name
+    shutil.copytree(folders[name], folder)
+    (folder / "report.html").unlink()
+    data = json.loads((folder / file).read_text())
+    damage(data)
+    (folder / file).write_text(json.dumps(data))
+    assert main(["report", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"holds a {name} output that losca report cannot read ({says}" in err[0], err
+    assert not (folder / "report.html").exists()
+
+
 def test_report_refuses_a_folder_it_cannot_read(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     assert "holds no output of losca reproduce, campaign or compare" in capsys.readouterr().err

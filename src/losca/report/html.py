@@ -207,7 +207,11 @@ def write_report(folder: Path, target: Path) -> str:
     require("plotly", "HTML reports")
     go = require("plotly.graph_objects", "HTML reports")
     pio = require("plotly.io", "HTML reports")
-    title, figures, sections, parameters = BUILDERS[kind](folder, go)
+    try:
+        title, figures, sections, parameters = BUILDERS[kind](folder, go)
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+        what = f"field {exc.args[0]!r} missing" if isinstance(exc, KeyError) and exc.args else f"{type(exc).__name__}: {exc}"
+        raise LoscaError(f"{folder} holds a {kind} output that losca report cannot read ({what}); rerun losca {kind} into a new --out") from None
     import plotly
     from plotly.offline import get_plotlyjs
 
