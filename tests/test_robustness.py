@@ -8,6 +8,7 @@ import subprocess
 import sys
 import tomllib
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -400,6 +401,38 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
     assert refused >= 380
+
+
+def test_a_file_with_a_byte_order_mark_reads_as_without(tmp_path):
+    """Some editors start a UTF-8 file with a byte-order mark; scenario and campaign files, DAIDALUS
+    configurations and scenarios read the same with one as without."""
+    from losca import load_scenario
+    from losca.evaluation.encounters import load_campaign_spec
+    from losca.wellclear import load_configuration
+    from losca.wellclear import load_scenario as load_daa
+
+    def marked(original: Path) -> Path:
+        path = tmp_path / original.name
+        path.write_bytes(b"\xef\xbb\xbf" + original.read_bytes())
+        return path
+
+    scenario = _builtin_files("builtin")["paper-scenario-1-v1"]
+    assert load_scenario(marked(scenario)) == load_scenario(scenario)
+    spec = _builtin_files("campaigns")["straight-line-v1"]
+    assert load_campaign_spec(marked(spec)) == load_campaign_spec(spec)
+    data = Path(__file__).resolve().parents[1] / "src" / "losca" / "wellclear" / "data"
+    conf, daa = data / "DO_365B_no_SUM.conf", data / "H1.daa"
+    assert load_configuration(marked(conf)) == load_configuration(conf)
+    assert load_daa(marked(daa)) == load_daa(daa)
+
+
+def test_report_of_a_path_that_is_not_a_folder_says_so(tmp_path, capsys):
+    file = tmp_path / "taken"
+    file.write_text("x")
+    code, _, err = _cli(capsys, "report", file)
+    _answered(code, err)
+    assert code == 2 and f"{file} is not a folder; give the --out folder of losca reproduce, campaign or compare" in err
+    assert file.read_text() == "x"
 
 
 def test_a_scenario_may_be_named_by_its_id():

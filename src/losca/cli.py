@@ -856,6 +856,8 @@ def report(
     """One self-contained HTML page (interactive plots, tables, parameters, versions) that works offline."""
     from .report.html import write_report
 
+    if not folder.is_dir():
+        raise LoscaError(f"{folder} is not a folder; give the --out folder of losca reproduce, campaign or compare")
     target = out or folder / "report.html"
     if target.exists() and not force:
         raise LoscaError(f"--out {target} exists; pass --force to overwrite it, or choose another --out")

@@ -47,7 +47,7 @@ def load_document(name, folder: str, parse, noun: str):
     path = Path(check_path(noun, name, ScenarioError))
     builtins = _builtin_files(folder)
     if path.is_file():
-        text, source = _read(path), str(path)
+        text, source = _read(path, noun), str(path)
     elif str(name) in builtins:
         text, source = builtins[str(name)].read_text(encoding="utf-8"), str(name)
     else:
@@ -64,8 +64,9 @@ def load_document(name, folder: str, parse, noun: str):
     return document
 
 
-def _read(path: Path) -> str:
+def _read(path: Path, noun: str) -> str:
+    """The file's text, UTF-8 with or without a byte-order mark (as some editors write it)."""
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read scenario file ({exc})") from None
+        raise ScenarioError(f"{path}: cannot read {noun} file ({exc})") from None

@@ -221,7 +221,7 @@ def load_configuration(name: str | Path) -> Configuration:
     if not path.is_file():
         raise WellClearError(f"configuration {str(name)!r} is neither bundled ({', '.join(builtin_configurations())}) nor a file")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise WellClearError(f"configuration {path}: cannot read it ({type(exc).__name__})") from None
     return parse_configuration(text, path.name)

@@ -165,7 +165,7 @@ def load_scenario(path: str | Path) -> tuple[list[Step], dict]:
         return parse_scenario(resources.files("losca.wellclear").joinpath("data", BUILTIN[path]).read_text(encoding="utf-8"), BUILTIN[path])
     path = Path(check_path("scenario", path, WellClearError))
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise WellClearError(f"scenario {path}: cannot read it ({type(exc).__name__})") from None
     return parse_scenario(text, path.name)
