@@ -125,7 +125,8 @@ NUMPY_TRANSCENDENTALS = (
     "log", "log2", "log10", "log1p", "power", "float_power", "cbrt", "angle",
 )  # fmt: skip
 OUTSIDE_RESULTS = {
-    "report": "figures: what they draw, not what is reported",
+    "report/plots.py": "figures: what they draw, not what is reported",
+    "report/html.py": "the HTML report: what it draws",
     "sixdof.py": "the airframe's frequency response, fitted with LAPACK's least squares (its last bits are the platform's anyway)",
     "cli.py": "sixdof-loop's response formatted for printing",
     "bench.py": "the timed batches' set-up",
@@ -137,7 +138,7 @@ def test_results_take_their_angles_from_the_c_library():
     every result path calls them through :mod:`losca.core.libm` or ``math``."""
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
-        if path.relative_to(PACKAGE).parts[0] in OUTSIDE_RESULTS:
+        if path.relative_to(PACKAGE).as_posix() in OUTSIDE_RESULTS:
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Attribute) and node.attr in NUMPY_TRANSCENDENTALS and isinstance(node.value, ast.Name) and node.value.id == "np":
