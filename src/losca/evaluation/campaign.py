@@ -225,6 +225,13 @@ def write_shard(path: Path, columns: dict, fingerprint: str, index: int, platfor
 
 def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | None:
     """The shard's columns, or None if it is missing, truncated, corrupted or from another campaign."""
+    found = read_shard_flown(path, fingerprint, index, count)
+    return None if found is None else found[0]
+
+
+def read_shard_flown(path: Path, fingerprint: str, index: int, count: int) -> tuple[dict, dict] | None:
+    """The shard's columns and the platform record it was written with (:func:`write_shard`), or None
+    as :func:`read_shard`."""
     if not path.is_file():
         return None
     pq = require("pyarrow.parquet", "campaign shards")
@@ -237,22 +244,13 @@ def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | N
     expected = {"losca.fingerprint": fingerprint, "losca.shard": str(index), "losca.rows": str(count)}
     if any(meta.get(k) != v for k, v in expected.items()) or table.num_rows != count:
         return None
-    if meta.get("losca.checksum") != _checksum(columns) or not _platform_recorded(meta.get("losca.flown_on")):
+    if meta.get("losca.checksum") != _checksum(columns):
         return None
-    return columns
-
-
-def _platform_recorded(text: str | None) -> bool:
     try:
-        return isinstance(json.loads(text), dict)
-    except (TypeError, ValueError):
-        return False
-
-
-def shard_flown_on(path: Path) -> dict:
-    """The platform record a valid shard was written with (:func:`write_shard`)."""
-    pq = require("pyarrow.parquet", "campaign shards")
-    return json.loads(pq.read_schema(path).metadata[b"losca.flown_on"])
+        platform = json.loads(meta["losca.flown_on"])
+    except (KeyError, ValueError):
+        return None
+    return (columns, platform) if isinstance(platform, dict) else None
 
 
 def flown_on(records: list[dict], counts: list[int]) -> list[dict]:
@@ -637,15 +635,18 @@ def _run(plan: CampaignPlan, out: Path, workers: int, client, progress) -> Campa
         for future in as_completed(futures):
             finished(futures[future], *future.result())
 
+    platforms = []
+
     def in_order():
         for index, _, count in plan.shards:
-            columns = read_shard(shard_path(out, index), fingerprint, index, count)
-            if columns is None:
+            found = read_shard_flown(shard_path(out, index), fingerprint, index, count)
+            if found is None:
                 raise LoscaError(f"shard {index} in {out} became unreadable while summarising; rerun with --resume")
-            yield columns
+            platforms.append(found[1])
+            yield found[0]
 
     summary = summarise(plan, in_order())
-    summary["flown_on"] = flown_on([shard_flown_on(shard_path(out, index)) for index, _, _ in plan.shards], [c for _, _, c in plan.shards])
+    summary["flown_on"] = flown_on(platforms, [c for _, _, c in plan.shards])
     write_json(out / "summary.json", summary)
     return CampaignResult(plan, out, summary, len(todo), reused, recomputed)
 
