@@ -3,6 +3,7 @@ run, campaign and compare, and bit for bit the same as the built-in law they rep
 
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,70 @@ def test_registration_checks_the_signature():
         register_law(Law("paper", PAPER_AGAIN.command, params=PAPER_AGAIN.params, memory=PAPER_AGAIN.memory))
     with pytest.raises(ScenarioError, match="needs low <= default <= high"):
         register_law(Law("bounds", ABEAM.command, params={"k": Param(20.0, 0.0, 10.0), "offset": ABEAM.params["offset"]}, memory=ABEAM.memory))
+
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"params": [1.0]}, r"law wrong: params must be a dict of name to losca.Param \(got list\)"),
+        ({"params": {"k": 1.0}}, r"law wrong.k: must be a losca.Param \(got float 1.0\)"),
+        ({"params": {"k=": Param(1.0, 0.0, 2.0)}}, r"a parameter's name must be lowercase letters, digits and '_', starting with a letter \(got 'k='\)"),
+        ({"params": {"k": Param("x", 0.0, 2.0)}}, r"law wrong.k: a numeric parameter needs .* \(got low=0.0, default='x', high=2.0\)"),
+        ({"params": {"k": Param(float("nan"), 0.0, 2.0)}}, r"\(got low=0.0, default=nan, high=2.0\)"),
+        ({"params": {"k": Param(1.0, 0.0, 2.0, unit=None)}}, r"law wrong.k: unit must be a str \(got None\)"),
+        ({"params": {"k": Param("a b", choices=("a b", "c"))}}, r"law wrong.k: choices must be a tuple of names .* \(got \('a b', 'c'\)\)"),
+        ({"params": {"k": Param("a", choices=("a", "a"))}}, r"law wrong.k: choices must differ"),
+        ({"memory": [0.0]}, r"law wrong: memory must be a dict of field name to initial value \(got list\)"),
+        ({"memory": {"side": "left"}}, r"law wrong: memory field side must start as a number \(got str 'left'\)"),
+        ({"description": 3}, r"law wrong: description must be a str \(got int 3\)"),
+    ],
+)
+def test_registration_names_the_field_of_a_wrong_declaration(change, message):
+    declaration = {"params": {}, "memory": {}, **change}
+    with pytest.raises(ScenarioError, match=message):
+        register_law(Law("wrong", PAPER_AGAIN.command, **declaration))
+    assert "wrong" not in losca.law_names()
+
+
+def test_a_plugin_that_does_not_register_is_named_by_every_command(tmp_path, monkeypatch, capsys):
+    from importlib.metadata import EntryPoint
+
+    import losca.flight.laws as registry
+    from losca.cli import main
+
+    (tmp_path / "broken_laws.py").write_text("from dataclasses import replace\nfrom tests.plugin_law import PAPER_AGAIN\nNOT_A_LAW = 42\nSHADOW = replace(PAPER_AGAIN, name='paper')\n")
+    (tmp_path / "unparsable_laws.py").write_text("def law(:\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name, value in (("_REGISTRY", {}), ("_LOADED", False), ("_PLUGIN_PROBLEMS", ())):
+        monkeypatch.setattr(registry, name, value)
+    points = [
+        EntryPoint("abeam", "tests.plugin_law:ABEAM", "losca.laws"),
+        EntryPoint("number", "broken_laws:NOT_A_LAW", "losca.laws"),
+        EntryPoint("unparsable", "unparsable_laws:LAW", "losca.laws"),
+        EntryPoint("absent", "no_such_module_of_laws:LAW", "losca.laws"),
+    ]
+    monkeypatch.setattr(registry, "entry_points", lambda group: points if group == registry.ENTRY_POINT_GROUP else [])
+    expected = (
+        r"law plugin number = broken_laws:NOT_A_LAW must name a losca.Law or a list of them \(got int\); fix it or remove the entry point; "
+        r"law plugin unparsable = unparsable_laws:LAW does not load: SyntaxError: .*\(unparsable_laws.py, line 1\); fix it or remove the entry point; "
+        r"law plugin absent = no_such_module_of_laws:LAW does not load: ModuleNotFoundError: No module named 'no_such_module_of_laws'; "
+        r"fix it or remove the entry point"
+    )
+    for _ in range(2):  # not only the first time: no command flies the registry without them
+        with pytest.raises(ScenarioError) as raised:
+            losca.law_names()
+        assert re.fullmatch(expected, str(raised.value)), str(raised.value)
+    assert main(["laws"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith("error: law plugin number = broken_laws:NOT_A_LAW")
+    assert "abeam" in registry._REGISTRY  # the plugin that loads is registered beside the report of the others
+
+    for name, value in (("_REGISTRY", {}), ("_LOADED", False), ("_PLUGIN_PROBLEMS", ())):
+        monkeypatch.setattr(registry, name, value)
+    points[:] = [EntryPoint("shadow", "broken_laws:SHADOW", "losca.laws")]
+    with pytest.raises(ScenarioError, match=r"^law plugin shadow = broken_laws:SHADOW: a law named 'paper' is registered already \(built in or by another plugin\); rename it$"):
+        losca.law_names()
 
 
 def _plugin_environment(tmp_path):

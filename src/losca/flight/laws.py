@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -163,12 +164,22 @@ INTRUDER_RULES = {"first-engaged": FIRST_ENGAGED, "most-threatening": MOST_THREA
 
 _REGISTRY: dict[str, Law] = {}
 _LOADED = False
+_PLUGIN_PROBLEMS: tuple[str, ...] = ()
+
+
+_PARAM_NAME = re.compile(r"[a-z][a-z0-9_]*")
+_CHOICE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+"""What a parameter's name and a choice's name may be: what a law string (``law:key=value,...``) can carry."""
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
 def _check(law: Law) -> None:
     if not isinstance(law, Law):
         raise ScenarioError(f"register_law takes a Law (losca.Law(name=..., command=..., ...)) (got {type(law).__name__})")
-    if not law.name or not all(c.islower() or c.isdigit() or c == "-" for c in law.name):
+    if not isinstance(law.name, str) or not law.name or not all(c.islower() or c.isdigit() or c == "-" for c in law.name):
         raise ScenarioError(f"law name must use lowercase letters, digits and '-' (got {law.name!r})")
     if law.kind not in SIGNATURES:
         raise ScenarioError(f"law {law.name}: kind must be 'los' or 'full-info' (got {law.kind!r})")
@@ -182,11 +193,47 @@ def _check(law: Law) -> None:
         )
     if law.intruders not in INTRUDER_RULES:
         raise ScenarioError(f"law {law.name}: intruders must be one of {', '.join(INTRUDER_RULES)} (got {law.intruders!r})")
+    if not isinstance(law.description, str):
+        raise ScenarioError(f"law {law.name}: description must be a str (got {type(law.description).__name__} {law.description!r})")
+    if not (isinstance(law.continuous, bool) or callable(law.continuous)):
+        raise ScenarioError(f"law {law.name}: continuous must be a bool or a callable of the parameters (got {law.continuous!r})")
+    if not isinstance(law.params, dict):
+        raise ScenarioError(f"law {law.name}: params must be a dict of name to losca.Param (got {type(law.params).__name__})")
     for name, spec in law.params.items():
-        if not spec.choices and (spec.low is None or spec.high is None or not spec.low <= spec.default <= spec.high):
-            raise ScenarioError(f"law {law.name}.{name}: a numeric parameter needs low <= default <= high")
-        if spec.choices and spec.default not in spec.choices:
-            raise ScenarioError(f"law {law.name}.{name}: default must be one of its choices {spec.choices}")
+        _check_param(law.name, name, spec)
+    if not isinstance(law.memory, dict):
+        raise ScenarioError(f"law {law.name}: memory must be a dict of field name to initial value (got {type(law.memory).__name__})")
+    for name, value in law.memory.items():
+        if not isinstance(name, str) or not name:
+            raise ScenarioError(f"law {law.name}: a memory field's name must be a non-empty str (got {name!r})")
+        if not _is_number(value):
+            raise ScenarioError(f"law {law.name}: memory field {name} must start as a number (got {type(value).__name__} {value!r})")
+
+
+def _check_param(law: str, name, spec) -> None:
+    if not isinstance(name, str) or not _PARAM_NAME.fullmatch(name):
+        raise ScenarioError(f"law {law}: a parameter's name must be lowercase letters, digits and '_', starting with a letter (got {name!r})")
+    if not isinstance(spec, Param):
+        raise ScenarioError(f"law {law}.{name}: must be a losca.Param (got {type(spec).__name__} {spec!r})")
+    for part in ("unit", "doc"):
+        if not isinstance(getattr(spec, part), str):
+            raise ScenarioError(f"law {law}.{name}: {part} must be a str (got {getattr(spec, part)!r})")
+    if spec.choices:
+        if not isinstance(spec.choices, tuple) or not all(isinstance(c, str) and _CHOICE_NAME.fullmatch(c) for c in spec.choices):
+            raise ScenarioError(
+                f"law {law}.{name}: choices must be a tuple of names of letters, digits and '_.+-' (got {spec.choices!r})"
+            )
+        if len(set(spec.choices)) != len(spec.choices):
+            raise ScenarioError(f"law {law}.{name}: choices must differ (got {spec.choices!r})")
+        if spec.default not in spec.choices:
+            raise ScenarioError(f"law {law}.{name}: default must be one of its choices {spec.choices} (got {spec.default!r})")
+        return
+    numbers = all(_is_number(v) for v in (spec.low, spec.default, spec.high))
+    if not (numbers and math.isfinite(spec.default) and spec.low <= spec.default <= spec.high):
+        raise ScenarioError(
+            f"law {law}.{name}: a numeric parameter needs low <= default <= high, numbers with a finite default "
+            f"(got low={spec.low!r}, default={spec.default!r}, high={spec.high!r})"
+        )
 
 
 _SAMPLE_INPUTS = {
@@ -242,7 +289,8 @@ def register_law(law: Law, *, replace: bool = False) -> Law:
     Parameters
     ----------
     law : Law
-        The declaration (checked: name, kind, the command's signature, parameter bounds).
+        The declaration, checked field by field (name, kind, the command's argument names, every
+        parameter, the memory, the description); a wrong field raises :class:`ScenarioError` naming it.
     replace : bool
         Allow replacing a law of the same name (a built-in included).
 
@@ -263,23 +311,44 @@ def register_law(law: Law, *, replace: bool = False) -> Law:
 
 
 def _load() -> None:
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    import importlib
-    import pkgutil
+    """Register the built-in laws and those of every ``losca.laws`` entry point, once. A plugin that does
+    not load or does not register raises every time, so that no command flies a registry without it."""
+    global _LOADED, _PLUGIN_PROBLEMS
+    if not _LOADED:
+        _LOADED = True
+        import importlib
+        import pkgutil
 
-    from .. import laws as builtin
+        from .. import laws as builtin
 
-    found = [m.name for m in pkgutil.iter_modules(builtin.__path__) if not m.name.startswith("_")]
-    for module in sorted(found, key=lambda m: (BUILTIN_ORDER.index(m) if m in BUILTIN_ORDER else len(BUILTIN_ORDER), m)):
-        register_law(importlib.import_module(f"losca.laws.{module}").LAW)
-    for point in entry_points(group=ENTRY_POINT_GROUP):
+        found = [m.name for m in pkgutil.iter_modules(builtin.__path__) if not m.name.startswith("_")]
+        for module in sorted(found, key=lambda m: (BUILTIN_ORDER.index(m) if m in BUILTIN_ORDER else len(BUILTIN_ORDER), m)):
+            register_law(importlib.import_module(f"losca.laws.{module}").LAW)
+        _PLUGIN_PROBLEMS = tuple(problem for point in entry_points(group=ENTRY_POINT_GROUP) if (problem := _plugin_problem(point)))
+    if _PLUGIN_PROBLEMS:
+        raise ScenarioError("; ".join(_PLUGIN_PROBLEMS))
+
+
+def _plugin_problem(point) -> str | None:
+    """Register the laws of the entry point ``point``; what went wrong, in one line, or None."""
+    dist = getattr(point, "dist", None)
+    where = f"law plugin {point.name} = {point.value}" + (f" (from {dist.name} {dist.version})" if dist is not None else "")
+    fix = f"fix it or uninstall {dist.name}" if dist is not None else "fix it or remove the entry point"
+    try:
         found = point.load()
-        for law in found if isinstance(found, (list, tuple)) else (found,):
-            if law.name not in _REGISTRY or _REGISTRY[law.name] is not law:
-                register_law(law)
+    except Exception as exc:
+        reason = " ".join(str(exc).split())
+        return f"{where} does not load: {type(exc).__name__}: {reason}; {fix}"
+    for law in found if isinstance(found, (list, tuple)) else (found,):
+        if not isinstance(law, Law):
+            return f"{where} must name a losca.Law or a list of them (got {type(law).__name__}); {fix}"
+        if _REGISTRY.get(law.name, law) is not law:
+            return f"{where}: a law named {law.name!r} is registered already (built in or by another plugin); rename it"
+        try:
+            register_law(law)
+        except ScenarioError as exc:
+            return f"{where}: {exc}; {fix}"
+    return None
 
 
 def law_names() -> list[str]:
