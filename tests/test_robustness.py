@@ -457,6 +457,34 @@ def test_a_batch_the_kernel_would_read_out_of_bounds_is_refused(name, wrong):
         fly(replace(lower_scenario("paper-scenario-1-v1"), **{name: wrong}))
 
 
+
+@pytest.mark.parametrize(
+    "group, column, value, message",
+    [("x0", "y_o", np.nan, r"batch\.x0\[0\] \(y_o\) must be finite \(got nan\)"),
+     ("x0", "psi_r", np.inf, r"batch\.x0\[0\] \(psi_r\) must be finite \(got inf\)"),
+     ("uav", "speed", np.nan, r"batch\.uav\[0\] \(speed\) must be a number, not NaN \(got nan\)"),
+     ("obstacle", "speed", np.nan, r"batch\.obstacle\[0\] \(speed\) must be a number, not NaN"),
+     ("switch", "t_on", np.nan, r"batch\.switch\[0\] \(t_on\) must be a number, not NaN"),
+     ("sensor", "acquire_range", np.nan, r"batch\.sensor\[0\] \(acquire_range\) must be a number, not NaN"),
+     ("sensor", "latency", -0.05, r"batch\.sensor\[0\] \(latency\) must be >= 0 s \(got -0.05\)"),
+     ("params", "k", np.nan, r"batch\.params\[0\] \(k\) must be a number, not NaN")],
+)  # fmt: skip
+def test_a_batch_with_a_nan_or_an_impossible_value_is_refused(group, column, value, message):
+    """A NaN in a hand-made batch flew to a minimum distance that looked safe (1590 m for a NaN heading
+    against 226 m) or to NaN with no NMAC; the only NaN a lowered batch holds pads its schedules and intruders."""
+    from losca import fly, lower_scenario
+    from losca.core.engine import OBSTACLE, STATE, UAV
+    from losca.core.sensors import SENSOR
+    from losca.core.switching import SWITCH
+    from losca.errors import ParameterError
+
+    batch = lower_scenario("paper-scenario-1-v1", obstacle_speed=18.0, sensor="camera-good")
+    layouts = {"x0": STATE, "uav": UAV, "obstacle": OBSTACLE, "switch": SWITCH, "sensor": SENSOR}
+    rows = getattr(batch, group).copy()
+    rows[0, getattr(layouts[group], column) if group in layouts else list(batch.law.law.params).index(column)] = value
+    with pytest.raises(ParameterError, match=message):
+        fly(replace(batch, **{group: rows}))
+
 @pytest.mark.parametrize(
     "args, message",
     [

@@ -2,6 +2,7 @@
 
 import copy
 import math
+import re
 import tomllib
 
 import numpy as np
@@ -109,8 +110,11 @@ def test_bad_toml(tmp_path):
 
 
 def test_obstacle_speed_override_checks():
-    with pytest.raises(ScenarioError, match=r"obstacle_speed must lie in \[0, 1000\] m/s \(got -1.0\)"):
-        lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=-1.0)
+    for wrong in (-1.0, "18", True, float("nan")):
+        with pytest.raises(ScenarioError, match=rf"obstacle_speed must be a number in \[0, 1000\] m/s \(got {re.escape(repr(wrong))}\)"):
+            lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=wrong)
+    as_float32 = lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=np.float32(18.0))  # numpy's numbers are numbers
+    assert as_float32.obstacle.tobytes() == lower_scenario(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0).obstacle.tobytes()
     with pytest.raises(ScenarioError, match="applies to 'straight' and 'turn-schedule'"):
         lower_scenario(load_scenario("paper-scenario-2-v1"), obstacle_speed=5.0)
 

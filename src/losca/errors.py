@@ -17,6 +17,11 @@ class ParameterError(LoscaError, ValueError):
     """A numeric parameter of an API call is outside its domain."""
 
 
+def is_number(value) -> bool:
+    """True for a real number (Python's or numpy's); a bool is not one."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def check_integer(name: str, value, low: int, high: int | None = None) -> int:
     """``value`` as an int if it is an integer (numpy's too; a bool is not) in [low, high] (no upper bound
     where ``high`` is None); otherwise a :class:`ParameterError` naming ``name``, the range and the value."""
@@ -50,9 +55,9 @@ def check_numbers(name: str, values, low: float, high: float):
     return array
 
 
-def check_number(name: str, value, low: float, high: float) -> float:
-    """``value`` as a float if it is one finite real number (a bool is not) in [low, high]; otherwise a
-    :class:`ParameterError` naming ``name``, the range and the value."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and low <= value <= high):
-        raise ParameterError(f"{name} must be a number in [{low:g}, {high:g}] (got {value!r})")
+def check_number(name: str, value, low: float, high: float, unit: str = "", error: type[LoscaError] = ParameterError) -> float:
+    """``value`` as a float if it is one finite real number (numpy's too; a bool is not) in [low, high];
+    otherwise ``error`` naming ``name``, the range (in ``unit``) and the value."""
+    if not (is_number(value) and math.isfinite(value) and low <= value <= high):
+        raise error(f"{name} must be a number in [{low:g}, {high:g}]{' ' + unit if unit else ''} (got {value!r})")
     return float(value)

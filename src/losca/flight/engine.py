@@ -275,7 +275,10 @@ def law_compiles(law: Law):
 
 def check_batch(batch) -> None:
     """Refuse a batch whose arrays the kernel would read out of bounds (it checks nothing): each row group
-    (N, its layout's width), the law's parameter row, the schedules, seeds, track and intruders."""
+    (N, its layout's width), the law's parameter row, the schedules, seeds, track and intruders; and one
+    with a NaN in a row group, the parameters or the track (only the schedules and intruders are NaN
+    padded), a state that is not finite, or a negative sensor latency or frame period, which would fly a
+    meaningless run to a minimum distance that looks safe."""
     if not isinstance(batch, Batch):
         raise ParameterError(f"batch must be a Batch (lower_scenario, or evaluation.encounters.lower) (got {type(batch).__name__})")
     n, m = len(batch), np.shape(batch.schedule_t)[-1]
@@ -290,6 +293,22 @@ def check_batch(batch) -> None:
         if len(got) != len(shape) or any(isinstance(want, int) and want != size for want, size in zip(shape, got)):
             raise ParameterError(f"batch.{name} must have shape ({', '.join(map(str, shape))}{',' * (len(shape) == 1)}) (got {got})")
     check_integer("batch.n_steps", batch.n_steps, 0)
+    columns = {"x0": STATE._fields, "run": RUN._fields, "uav": UAV._fields, "obstacle": OBSTACLE._fields,
+               "switch": SWITCH._fields, "sensor": SENSOR._fields, "params": tuple(batch.law.law.params)}  # fmt: skip
+    for name, fields in columns.items():
+        values = np.asarray(getattr(batch, name), dtype=np.float64)
+        wrong = ~np.isfinite(values) if name == "x0" else np.isnan(values)
+        if wrong.any():
+            row, column = np.argwhere(wrong)[0]
+            must = "finite" if name == "x0" else "a number, not NaN"
+            raise ParameterError(f"batch.{name}[{row}] ({fields[column]}) must be {must} (got {float(values[row, column])})")
+    for column in (SENSOR.latency, SENSOR.frame_dt):
+        negative = np.flatnonzero(np.asarray(batch.sensor, dtype=np.float64)[:, column] < 0.0)
+        if negative.size:
+            row = negative[0]
+            raise ParameterError(f"batch.sensor[{row}] ({SENSOR._fields[column]}) must be >= 0 s (got {float(batch.sensor[row, column])})")
+    if batch.track is not None and np.isnan(np.asarray(batch.track, dtype=np.float64)).any():
+        raise ParameterError(f"batch.track must hold numbers, not NaN (row {int(np.argwhere(np.isnan(batch.track))[0][0])})")
     if np.any(batch.obstacle[:, OBSTACLE.kind] == OBSTACLE_TRACK) and (batch.track is None or np.shape(batch.track)[1] < 2):
         raise ParameterError("batch.track must hold at least 2 samples per row where an obstacle flies a track (OBSTACLE_TRACK)")
 

@@ -21,7 +21,7 @@ from importlib.metadata import entry_points
 import numpy as np
 
 from ..core.dispatch import FIRST_ENGAGED, FULL_INFO, KERNEL_LAWS, LOS, MOST_THREATENING, SUM, KernelLaw
-from ..errors import ScenarioError
+from ..errors import ScenarioError, is_number
 from ..version import __version__
 
 __all__ = ["FULL_INFO", "LOS", "Law", "LawChoice", "Param", "law_names", "get_law", "make_law", "parse_law", "parse_laws", "register_law"]
@@ -172,10 +172,6 @@ _CHOICE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 """What a parameter's name and a choice's name may be: what a law string (``law:key=value,...``) can carry."""
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-
-
 def _check(law: Law) -> None:
     if not isinstance(law, Law):
         raise ScenarioError(f"register_law takes a Law (losca.Law(name=..., command=..., ...)) (got {type(law).__name__})")
@@ -206,7 +202,7 @@ def _check(law: Law) -> None:
     for name, value in law.memory.items():
         if not isinstance(name, str) or not name:
             raise ScenarioError(f"law {law.name}: a memory field's name must be a non-empty str (got {name!r})")
-        if not _is_number(value):
+        if not is_number(value):
             raise ScenarioError(f"law {law.name}: memory field {name} must start as a number (got {type(value).__name__} {value!r})")
 
 
@@ -228,7 +224,7 @@ def _check_param(law: str, name, spec) -> None:
         if spec.default not in spec.choices:
             raise ScenarioError(f"law {law}.{name}: default must be one of its choices {spec.choices} (got {spec.default!r})")
         return
-    numbers = all(_is_number(v) for v in (spec.low, spec.default, spec.high))
+    numbers = all(is_number(v) for v in (spec.low, spec.default, spec.high))
     if not (numbers and math.isfinite(spec.default) and spec.low <= spec.default <= spec.high):
         raise ScenarioError(
             f"law {law}.{name}: a numeric parameter needs low <= default <= high, numbers with a finite default "
@@ -263,7 +259,7 @@ def contract_problem(law: Law) -> str | None:
     if not (isinstance(result, tuple) and len(result) == 2):
         return f"its command must return (omega_ca, memory) (got {result!r})"
     omega_ca, new = result
-    if isinstance(omega_ca, bool) or not isinstance(omega_ca, (int, float)):
+    if not is_number(omega_ca):
         return f"its command must return omega_ca as a number [rad/s] (got {type(omega_ca).__name__} {omega_ca!r})"
     if not isinstance(new, tuple) or len(new) != len(memory) or not all(isinstance(v, float) for v in new):
         declared = f"{len(memory)} float{'s' * (len(memory) > 1)} ({', '.join(law.memory)})" if memory else "an empty tuple (it declares no memory)"

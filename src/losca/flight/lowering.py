@@ -17,7 +17,7 @@ from ..core import engine as K
 from ..core import switching
 from ..core.layout import pack
 from ..core.sensors import SENSOR
-from ..errors import ScenarioError
+from ..errors import ScenarioError, check_number
 from ..spec import MAX_SPEED
 from .engine import Batch, fly
 from .laws import LawChoice, make_law
@@ -290,8 +290,7 @@ def lower_scenario(
     scenario = as_scenario(scenario)
     obstacle = scenario.obstacle
     if obstacle_speed is not None:
-        if isinstance(obstacle_speed, bool) or not (isinstance(obstacle_speed, (int, float)) and 0 <= obstacle_speed <= MAX_SPEED):
-            raise ScenarioError(f"obstacle_speed must lie in [0, {MAX_SPEED:g}] m/s (got {obstacle_speed!r})")
+        obstacle_speed = check_number("obstacle_speed", obstacle_speed, 0.0, MAX_SPEED, "m/s", ScenarioError)
         if obstacle.kind not in ("straight", "turn-schedule"):
             raise ScenarioError(f"obstacle_speed applies to 'straight' and 'turn-schedule' obstacles (scenario has {obstacle.kind!r})")
     if isinstance(law, str):

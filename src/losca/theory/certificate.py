@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .. import defaults as D
-from ..errors import ParameterError
+from ..errors import ParameterError, is_number
 
 __all__ = ["MODES", "CertificateInputs", "Certificate", "Condition", "certify"]
 
@@ -66,7 +66,7 @@ class CertificateInputs:
 
 
 def _require(name: str, value: float, *, positive: bool) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_number(value) or not math.isfinite(value):
         raise ParameterError(f"{name} must be a finite number (got {value!r})")
     if positive and value <= 0:
         raise ParameterError(f"{name} must be > 0 (got {value:g})")
