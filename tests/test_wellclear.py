@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from losca.cli import main
 from losca.core.separation import chord_closest, chord_inside, may_come_within, wcv_horizontal, wcv_vertical
 from losca.wellclear import WellClearError, alerting_rows, format_csv, load_configuration, load_scenario, parse_scenario
+from losca.wellclear.config import parse_configuration
 from tests.paths import DATA
 
 DAA = DATA / "daidalus"
@@ -75,12 +76,30 @@ def test_cli_csv_and_json(tmp_path, capsys):
         ("NAME, lat, lon, alt, vx, vy, vz, time\n[none], [deg], [deg], [ft], [knot], [knot], [fpm], [s]\nA, 1, 2, x, 0, 0, 0, 0\n", "could not convert"),
         ("NAME, lat, lon, vx, vy, vz, time\n[none], [deg], [deg], [knot], [knot], [fpm], [s]\n", "needs position columns"),
         ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [parsec], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,0,0,0,0,0,0\n", r"unknown unit \[parsec\]"),
+        ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [nmi], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,nan,0,0,0,0,0\n", r"bad.daa:3: sy must be a finite number \(got 'nan'\)"),
+        ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [nmi], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,0,0,0,0,0,inf\n", r"bad.daa:3: time must be a finite number \(got 'inf'\)"),
     ],
 )
 def test_malformed_scenarios_name_the_problem(text, match):
     with pytest.raises(WellClearError, match=match):
         parse_scenario(text, "bad.daa")
 
+
+
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        ("corective_region = NEAR\n", r"unknown key 'corective_region': neither a DAIDALUS v2 parameter nor one of an alerter that 'alerters' names \(DWC_Phase_I, DWC_Phase_II, DWC_Non_Coop\); check its spelling"),
+        ("TCASII_alert_1_region = NEAR\n", r"unknown key 'TCASII_alert_1_region'"),
+        ("alerting_m = 0\nalerting_n = 0\n", r"losca evaluates the M-of-N filter with integers 1 <= alerting_m <= alerting_n \(got 0, 0\)"),
+    ],
+)
+def test_a_configuration_key_that_is_no_daidalus_parameter_is_refused(extra, match):
+    """A misspelt optional key (corrective_region, horizontal_nmac) would have left its default in force."""
+    text = resources.files("losca.wellclear").joinpath("data", "DO_365B_no_SUM.conf").read_text()
+    assert len(parse_configuration(text).values) == 182
+    with pytest.raises(WellClearError, match=match):
+        parse_configuration(text + extra, "mine.conf")
 
 def test_cli_refuses_a_missing_file_in_one_line(tmp_path, capsys):
     assert main(["wellclear", str(tmp_path / "none.daa"), "--csv"]) == 2

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from functools import cache
 from importlib import resources
 from pathlib import Path
 
@@ -148,6 +149,20 @@ def _number(values: dict, key: str, name: str, low: float = 0.0) -> float:
     return value
 
 
+def _alerter_names(values: dict) -> list[str]:
+    return [a.strip() for a in str(values.get("alerters", "")).split(",") if a.strip()]
+
+
+@cache
+def daidalus_keys() -> frozenset[str]:
+    """The keys of a DAIDALUS v2 configuration that belong to no alerter: those of the bundled
+    ``DO_365B_no_SUM`` (DAIDALUS writes every one of them; the other configurations of DAIDALUS v2.0.4
+    hold the same 65)."""
+    text = resources.files("losca.wellclear").joinpath("data", BUILTIN["DO_365B_no_SUM"]).read_text(encoding="utf-8")
+    values = parse_values(text.splitlines(), "DO_365B_no_SUM")
+    return frozenset(key for key in values if not any(key.startswith(f"{a}_") for a in _alerter_names(values)))
+
+
 def parse_configuration(text: str, name: str = "<configuration>") -> Configuration:
     """Parse a DAIDALUS configuration file's text.
 
@@ -163,9 +178,15 @@ def parse_configuration(text: str, name: str = "<configuration>") -> Configurati
     Configuration
     """
     values = parse_values(text.splitlines(), name)
-    names = [a.strip() for a in str(values.get("alerters", "")).split(",") if a.strip()]
+    names = _alerter_names(values)
     if not names:
         raise WellClearError(f"{name}: 'alerters' names no alerter")
+    unknown = [key for key in values if key not in daidalus_keys() and not any(key.startswith(f"{a}_") for a in names)]
+    if unknown:
+        raise WellClearError(
+            f"{name}: unknown key {unknown[0]!r}: neither a DAIDALUS v2 parameter nor one of an alerter that 'alerters' "
+            f"names ({', '.join(names)}); check its spelling"
+        )
     alerters = []
     for alerter in names:
         levels = []
@@ -194,10 +215,10 @@ def parse_configuration(text: str, name: str = "<configuration>") -> Configurati
         if not levels:
             raise WellClearError(f"{name}: alerter {alerter} has no levels ({alerter}_alert_1_detector missing)")
         alerters.append(Alerter(alerter, tuple(levels)))
-    m = _number(values, "alerting_m", name, 1.0)
-    n = _number(values, "alerting_n", name, 1.0)
-    if m != int(m) or n != int(n) or m > n:
-        raise WellClearError(f"{name}: alerting_m and alerting_n must be integers with m <= n (got {m:g}, {n:g})")
+    m = _number(values, "alerting_m", name)
+    n = _number(values, "alerting_n", name)
+    if m != int(m) or n != int(n) or not 1 <= m <= n:
+        raise WellClearError(f"{name}: losca evaluates the M-of-N filter with integers 1 <= alerting_m <= alerting_n (got {m:g}, {n:g})")
     return Configuration(
         lookahead_time=_number(values, "lookahead_time", name),
         hysteresis_time=_number(values, "hysteresis_time", name),

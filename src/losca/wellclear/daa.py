@@ -135,6 +135,9 @@ def parse_scenario(text: str, name: str = "<scenario>") -> tuple[list[Step], dic
             alerter = int(float(fields[col["alerter"]])) if "alerter" in col else 1
         except ValueError as exc:
             raise WellClearError(f"{name}:{number}: {exc}") from None
+        not_finite = next((c for c, v in value.items() if not math.isfinite(v)), None)
+        if not_finite is not None:
+            raise WellClearError(f"{name}:{number}: {not_finite} must be a finite number (got {fields[col[not_finite]]!r})")
         if polar:
             trk, gs = value["trk"], value["gs"]
             ve, vn, vz = gs * math.sin(trk), gs * math.cos(trk), value["vs"]
