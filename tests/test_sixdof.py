@@ -9,8 +9,10 @@ import pytest
 jsbsim = pytest.importorskip("jsbsim")
 
 from losca import ParameterError, load_scenario  # noqa: E402
+from losca.cli import main  # noqa: E402
 from losca.flight.lowering import lower_scenario  # noqa: E402
 from losca.flight.sim import simulate  # noqa: E402
+from losca.scenarios import _builtin_files  # noqa: E402
 from losca.sixdof import JSBSimAircraft, fly_sixdof, steady_turn_error  # noqa: E402
 
 
@@ -96,6 +98,35 @@ def test_eta_loop_margins_of_a_first_order_lag():
     assert margins["k_max_for_45deg"] == pytest.approx(math.sqrt(2.0) / tau, rel=1e-4)
     with pytest.raises(ParameterError, match="outside the measured frequencies"):
         eta_loop_margins(1e4, w, lag)
+    with pytest.raises(ParameterError, match=r"^k must be a number in \[1e-09, 1e\+06\] rad/s \(got nan\)$"):
+        eta_loop_margins(math.nan, w, lag)
+    with pytest.raises(ParameterError, match=r"got 4001 frequencies, response of shape \(4000,\)"):
+        eta_loop_margins(k, w, lag[1:])
+
+
+def test_the_six_dof_functions_name_a_wrong_argument_before_jsbsim_runs():
+    from losca.sixdof import steady_turn_error, turn_rate_response
+
+    with pytest.raises(ParameterError, match=r"^speed must be a number in \[1, 340\] m/s \(got nan\)$"):
+        steady_turn_error(speed=math.nan)
+    with pytest.raises(ParameterError, match="turn_rate must not be 0 rad/s"):
+        steady_turn_error(turn_rate=0.0)
+    with pytest.raises(ParameterError, match=r"frequencies \[rad/s\] must lie in \[0.001, 100\] \(got 0.0\)"):
+        turn_rate_response(frequencies=[0.0])
+
+
+def test_a_speed_the_aircraft_cannot_trim_at_is_one_line_that_says_what_it_can(tmp_path, capsys):
+    """A scenario flown at 60 m/s gave JSBSim's TrimFailureError with a traceback."""
+    text = _builtin_files()["paper-scenario-1-v1"].read_text()
+    text = text.replace("speed = 23.0\nspeed_min = 18.0\nspeed_max = 32.0", "speed = 60.0\nspeed_min = 18.0\nspeed_max = 64.0")
+    (tmp_path / "fast.toml").write_text(text.replace('id = "paper-scenario-1-v1"', 'id = "fast-v1"'))
+    assert main(["sixdof", str(tmp_path / "fast.toml"), "--obstacle-speed", "10", "--out", str(tmp_path / "out"), "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "error: JSBSim cannot trim the J3Cub in level flight at 60 m/s and 300 m; the aircraft trim at about "
+        "J3Cub 18-46, c172p 26-68, c172x 22-64 m/s: give the UAV a speed its aircraft can fly (--aircraft)\n"
+    )
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.slow

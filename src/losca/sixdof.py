@@ -45,7 +45,7 @@ from .core.kinematics import propagate_arc
 from .core.laws import saturate
 from .core.sensors import SENSOR_MEMORY, is_ideal, queue_depth, sense
 from .core.switching import NEVER, SWITCH, THREAT_MEMORY
-from .errors import LoscaError, ParameterError
+from .errors import LoscaError, ParameterError, check_number, check_numbers
 from .flight.engine import Batch, check_batch, entry_point, law_arguments, law_compiles
 from .flight.sim import avoidance_intervals
 
@@ -55,6 +55,9 @@ G = 9.80665
 FT = 0.3048
 EARTH_RADIUS = 6_371_000.0
 AIRCRAFT = ("J3Cub", "c172p", "c172x")
+TRIMMED_SPEEDS = {"J3Cub": (18.0, 46.0), "c172p": (26.0, 68.0), "c172x": (22.0, 64.0)}
+"""Airspeeds [m/s] at which each aircraft trimmed in level flight at 300 m, tried every 2 m/s from 4 to
+88 m/s (JSBSim 1.3.3, 2026-12-25; docs/sixdof.md): what an error says where a trim fails."""
 
 
 def _jsbsim():
@@ -121,6 +124,7 @@ class JSBSimAircraft:
                  dt: float = 0.01, gains: AutopilotGains = AutopilotGains(), lat0: float = 40.0, lon0: float = -80.0):  # fmt: skip
         if aircraft not in AIRCRAFT:
             raise ParameterError(f"aircraft must be one of {', '.join(AIRCRAFT)} (got {aircraft!r})")
+        check_number("speed", speed, 1.0, 340.0, "m/s")
         jsbsim = _jsbsim()
         with _quiet():
             self.fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
@@ -144,7 +148,14 @@ class JSBSimAircraft:
             fdm["fcs/mixture-cmd-norm"] = 1.0
             fdm["propulsion/set-running"] = -1
             fdm["fcs/throttle-cmd-norm"] = 0.6
-            fdm["simulation/do_simple_trim"] = 1
+            try:
+                fdm["simulation/do_simple_trim"] = 1
+            except jsbsim.TrimFailureError:
+                ranges = ", ".join(f"{a} {low:g}-{high:g}" for a, (low, high) in TRIMMED_SPEEDS.items())
+                raise LoscaError(
+                    f"JSBSim cannot trim the {aircraft} in level flight at {speed:g} m/s and {altitude:g} m; the aircraft trim at "
+                    f"about {ranges} m/s: give the UAV a speed its aircraft can fly (--aircraft)"
+                ) from None
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_elevator = fdm["fcs/elevator-cmd-norm"]
         self.trim_pitch = fdm["attitude/theta-rad"]
@@ -219,7 +230,12 @@ class JSBSimAircraft:
 
 def steady_turn_error(aircraft: str = "J3Cub", speed: float = D.UAV_SPEED, turn_rate: float = 0.1, settle: float = 30.0, measure: float = 20.0,
                       gains: AutopilotGains = AutopilotGains()) -> float:  # fmt: skip
-    """Relative steady-state error of the achieved turn rate for a constant command."""
+    """Relative steady-state error of the achieved turn rate for a constant command ``turn_rate`` [rad/s],
+    held ``settle`` [s], then averaged over ``measure`` [s]."""
+    if check_number("turn_rate", turn_rate, -1.0, 1.0, "rad/s") == 0.0:
+        raise ParameterError("turn_rate must not be 0 rad/s (the error is relative to it)")
+    check_number("settle", settle, 0.0, 3600.0, "s")
+    check_number("measure", measure, 0.1, 3600.0, "s")
     craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed, gains=gains)
     craft.step(turn_rate, speed, settle)
     rates = []
@@ -246,6 +262,8 @@ def turn_rate_response(frequencies=LOOP_FREQUENCIES, aircraft: str = "J3Cub", sp
     numpy.ndarray
         Complex H at each frequency (``abs`` the gain, ``angle`` the phase [rad]).
     """
+    frequencies = check_numbers("frequencies [rad/s]", frequencies, 1e-3, 100.0)
+    check_number("amplitude", amplitude, 1e-6, 1.0, "rad/s")
     response = []
     for w in frequencies:
         craft = JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed, gains=gains)
@@ -292,7 +310,13 @@ def eta_loop_margins(k: float, frequencies, response) -> dict:
         ``gain_margin`` (1 / |L| where arg L = -180 deg; inf if the phase never gets there on the grid),
         ``k_max_for_45deg`` [rad/s]: the largest gain whose phase margin is still 45 deg.
     """
-    w = np.asarray(frequencies, dtype=float)
+    check_number("k", k, 1e-9, 1e6, "rad/s")
+    w = check_numbers("frequencies [rad/s]", frequencies, 1e-9, math.inf)
+    response = np.asarray(response, dtype=complex)
+    if response.shape != w.shape or w.size < 2 or np.any(np.diff(w) <= 0.0):
+        raise ParameterError(
+            f"frequencies must increase and response must hold one value for each (got {w.size} frequencies, response of shape {response.shape})"
+        )
     loop = k * np.abs(response) / w
     crossing = np.nonzero(loop <= 1.0)[0]
     if crossing.size == 0 or crossing[0] == 0:
