@@ -90,6 +90,19 @@ def test_sampled_initial_frequencies_match_the_counts(name):
         assert 0.5 * np.abs(sampled - exact).sum() < 0.01, model.initial.labels[i]
 
 
+
+@pytest.mark.parametrize(
+    "n, rng, prior, message",
+    [(-1, 0, 0.0, r"^n must be an integer >= 0 \(got -1\)$"), (3, 0, math.nan, r"^prior must be a number in \[0, inf\] \(got nan\)$"),
+     (3, None, 0.0, r"^rng must be a numpy.random.Generator \(got NoneType\)$")],
+)  # fmt: skip
+def test_sample_initial_names_a_wrong_argument(n, rng, prior, message):
+    """It gave numpy's 'negative dimensions are not allowed' for n = -1 and drew from a NaN prior."""
+    from losca.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=message):
+        sample_initial(load_model("fwse"), n, generator(7, 0) if rng == 0 else rng, prior)
+
 def test_dynamic_variables_stay_within_their_bins():
     model = load_model("fwse")
     tracks = sample_tracks(model, 5000, 60, generator(3, 0))

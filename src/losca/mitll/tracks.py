@@ -106,11 +106,21 @@ def _draw(cumulative: np.ndarray, configuration: np.ndarray, rng: np.random.Gene
     return np.minimum((rows < threshold[:, None]).sum(axis=1), rows.shape[1] - 1)
 
 
+def _check_draw(model, n, rng, prior) -> None:
+    if not isinstance(model, EncounterModel):
+        raise ParameterError(f"model must be an EncounterModel (load_model) (got {type(model).__name__})")
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"rng must be a numpy.random.Generator (got {type(rng).__name__})")
+    check_integer("n", n, 0)
+    check_number("prior", prior, 0.0, math.inf)
+
+
 def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: float = 0.0) -> np.ndarray:
     """Bins (0-based) of ``n`` draws of the initial network, shape (n, variables).
 
     Categorical variables named in :data:`PRESET` are preset (their parents are preset too).
     """
+    _check_draw(model, n, rng, prior)
     net = model.initial
     values = np.zeros((n, len(net.labels)), dtype=np.int64)
     preset = {net.labels.index(k): v - 1 for k, v in PRESET.items() if k in net.labels}
@@ -161,16 +171,11 @@ def sample_tracks(
     -------
     Tracks
     """
-    if not isinstance(model, EncounterModel):
-        raise ParameterError(f"model must be an EncounterModel (load_model) (got {type(model).__name__})")
-    if not isinstance(rng, np.random.Generator):
-        raise ParameterError(f"rng must be a numpy.random.Generator (got {type(rng).__name__})")
-    check_integer("n", n, 0)
+    _check_draw(model, n, rng, prior)
     if isinstance(duration, bool) or not isinstance(duration, int) or not 1 <= duration <= 3600:
         raise ParameterError(f"duration must be a whole number of seconds in [1, 3600] (got {duration!r})")
     if conditioning not in ("markov", "upstream"):
         raise ParameterError(f"conditioning must be 'markov' or 'upstream' (got {conditioning!r})")
-    check_number("prior", prior, 0.0, math.inf)
     index = {key: model.index(label) for key, label in _LABELS.items()}
     v_edges = model.boundaries[index["v"]]
     if v_edges is None or any(model.boundaries[index[k]] is None for k in ("L", "vdot", "hdot", "psidot")):
