@@ -337,15 +337,16 @@ def _api_calls():
     from losca.evaluation.hindsight import hindsight_bound
     from losca.evaluation.tuning import tune
     from losca.mitll import load_model, sample_tracks
+    from losca.mitll.tracks import sample_initial
     from losca.seeds import generator
-    from losca.sixdof import fly_sixdof
+    from losca.sixdof import eta_loop_margins, fly_sixdof, steady_turn_error
     from losca.theory.certificate import certify
     from losca.theory.envelope import empirical_speed_limit, empirical_worst_case
     from losca.wellclear import load_configuration
     from losca.wellclear import load_scenario as load_daa
 
     spec, scenario = load_campaign_spec("straight-line-v1"), load_scenario("paper-scenario-1-v1")
-    paper = make_law("paper")
+    paper, fwse = make_law("paper"), load_model("fwse")
     for bad in NASTY:
         yield "scenario", lambda: load_scenario(bad)
         yield "spec", lambda: load_campaign_spec(bad)
@@ -372,13 +373,18 @@ def _api_calls():
         yield "scenario", lambda: load_daa(bad)
         yield "model", lambda: load_model(bad)
         yield "model", lambda: sample_tracks(bad, 2, 10, generator(1, 0))
-        yield "rng", lambda: sample_tracks(load_model("fwse"), 2, 10, bad)
-        yield "prior", lambda: sample_tracks(load_model("fwse"), 2, 10, generator(1, 0), prior=bad)
+        yield "rng", lambda: sample_tracks(fwse, 2, 10, bad)
+        yield "prior", lambda: sample_tracks(fwse, 2, 10, generator(1, 0), prior=bad)
         yield "out", lambda: run_campaign(plan_campaign(spec, 10, 1), bad)
         yield "durations", lambda: hindsight_bound(spec, None, 10, 1, durations=bad)
         yield "box", lambda: tune("biased", bad, ["straight-line-v1"], [], 10, 2, 1)
         yield "design", lambda: tune("biased", {"beta": (0.2, 1.2)}, bad, [], 10, 2, 1)
         yield "batch", lambda: fly_sixdof(bad)
+        yield "spec", lambda: plan_campaign(bad, 10, 1)
+        yield "speed", lambda: steady_turn_error(speed=bad)
+        yield "k", lambda: eta_loop_margins(bad, [0.1, 1.0], [1.0, 0.5])
+        yield "n", lambda: sample_initial(fwse, bad, generator(1, 0))
+        yield "prior", lambda: sample_initial(fwse, 2, generator(1, 0), prior=bad)
     yield "scenario", lambda: simulate(None)
     yield "batch", lambda: fly(None)
 

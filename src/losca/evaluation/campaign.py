@@ -101,6 +101,8 @@ def plan_campaign(spec: CampaignSpec, n: int, seed: int) -> CampaignPlan:
     -------
     CampaignPlan
     """
+    if not isinstance(spec, CampaignSpec):
+        raise ParameterError(f"spec must be a CampaignSpec (load_campaign_spec) (got {type(spec).__name__} {spec!r})")
     return CampaignPlan(spec, check_integer("n", n, 1, MAX_ENCOUNTERS), check_integer("seed", seed, 0))
 
 
