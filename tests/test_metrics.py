@@ -72,7 +72,26 @@ def test_bootstrap_matches_resampling_encounters():
 def test_no_nmac_without_avoidance_leaves_ratio_undefined():
     r = risk_estimate(_counts([0, 0], [0, 0]), np.random.default_rng(0), 50)
     assert math.isnan(r.risk_ratio) and all(math.isnan(v) for v in r.risk_ratio_ci)
-    assert r.p_nmac_with_ci == (0.0, 0.0)
+    assert r.p_nmac_with_ci == (0.0, pytest.approx(1.0 - 0.025**0.5, rel=1e-12))
+
+
+def test_zero_events_give_the_clopper_pearson_upper_limit_not_zero():
+    """With no NMAC with avoidance every bootstrap replicate has none, and the percentile interval was
+    [0, 0]: a claim that the rate is known to be zero. It is now Clopper-Pearson's upper limit for zero
+    events in the effective sample size, here checked against scipy's beta quantile (the exact interval's
+    definition); the risk ratio's is that limit over P(NMAC | none), the induced count's that limit times N."""
+    from scipy.stats import beta
+
+    n, without = 5000, 700
+    r = risk_estimate(_counts(np.zeros(n), np.arange(n) < without), np.random.default_rng(0), 200)
+    upper = beta.ppf(0.975, 1, n)
+    assert r.risk_ratio == 0.0 and r.p_nmac_with_ci == (0.0, pytest.approx(upper, rel=1e-9))
+    assert r.risk_ratio_ci == (0.0, pytest.approx(upper / (without / n), rel=1e-9))
+    assert r.induced_nmac_ci == (0.0, pytest.approx(upper * n, rel=1e-9)) and 3.68 < upper * n < 3.70
+    assert r.p_nmac_without_ci[0] > 0.1  # an arm with events keeps its bootstrap interval
+    weighted = risk_estimate(_counts(np.zeros(4), [1, 1, 0, 0], [1.0, 1.0, 2.0, 4.0]), np.random.default_rng(0), 200)
+    effective = 8.0**2 / 22.0
+    assert weighted.p_nmac_with_ci == (0.0, pytest.approx(1.0 - 0.025 ** (1.0 / effective), rel=1e-12))
 
 
 def test_same_seed_same_interval():

@@ -14,6 +14,12 @@ the same contribution (w nmac_with, w nmac_without) are exchangeable, so resampl
 a multinomial draw over the distinct contributions: exact, and with unit weights only four groups.
 With importance weights the bootstrap resamples encounters, weights and all (the weighted bootstrap).
 
+Where a run has no event of a kind (no NMAC with avoidance, say), every replicate has none either and the
+percentile interval collapses to [0, 0], which would claim the rate is known to be zero. The interval is
+then [0, u] instead, with u = 1 - ((1 - confidence) / 2)^(1 / n) the Clopper-Pearson upper limit for zero
+events in n trials (n the effective sample size; about 3.69 / n at 95 %): a probability's upper end is u,
+a count's u sum w, and the risk ratio's u / P(NMAC | none).
+
 Every weighted sum is taken in one fixed order (:func:`weighted_sum`, :mod:`losca.core.bootstrap`), not
 by BLAS, whose order depends on the CPU's kernel: these sums do not change with the machine's BLAS.
 """
@@ -134,7 +140,11 @@ class RiskEstimate:
         return out
 
 
-def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
+def _interval(values: np.ndarray, confidence: float, total: float = math.nan, zero_upper: float = math.nan) -> tuple[float, float]:
+    """The percentile interval of the replicates ``values``; where the run's own ``total`` of the events
+    is 0, [0, ``zero_upper``] (the module's docstring says why)."""
+    if total == 0.0:
+        return (0.0, float(zero_upper))
     values = values[np.isfinite(values)]
     if values.size == 0:
         return (math.nan, math.nan)
@@ -195,6 +205,12 @@ def risk_estimate(
     r = _replicates(rng, n, k, values, n_bootstrap)
     ra, rb, rc, rw, rla, rlb, rlc = r.T
     total_a, total_b, total_c, total_w, total_la, total_lb, total_lc = (float(v) for v in totals)
+    effective = total_w**2 / weighted_sum(k, w * w)
+    u = 1.0 - ((1.0 - confidence) / 2.0) ** (1.0 / effective)
+
+    def ratio_upper(total_without: float) -> float:
+        return u * total_w / total_without if total_without > 0 else math.nan
+
     lowc = None
     if counts.well_clear:
         lowc = {
@@ -204,10 +220,10 @@ def risk_estimate(
             "p_lowc_with": total_la / total_w,
             "p_lowc_without": total_lb / total_w,
             "lowc_risk_ratio": total_la / total_lb if total_lb > 0 else math.nan,
-            "lowc_risk_ratio_ci": _interval(_ratio(rla, rlb), confidence),
-            "p_lowc_with_ci": _interval(rla / rw, confidence),
-            "p_lowc_without_ci": _interval(rlb / rw, confidence),
-            "induced_lowc_ci": _interval(rlc, confidence),
+            "lowc_risk_ratio_ci": _interval(_ratio(rla, rlb), confidence, total_la if total_lb > 0 else math.nan, ratio_upper(total_lb)),
+            "p_lowc_with_ci": _interval(rla / rw, confidence, total_la, u),
+            "p_lowc_without_ci": _interval(rlb / rw, confidence, total_lb, u),
+            "induced_lowc_ci": _interval(rlc, confidence, total_lc, u * total_w),
         }
     return RiskEstimate(
         encounters=n,
@@ -217,12 +233,12 @@ def risk_estimate(
         p_nmac_with=total_a / total_w,
         p_nmac_without=total_b / total_w,
         risk_ratio=total_a / total_b if total_b > 0 else math.nan,
-        risk_ratio_ci=_interval(_ratio(ra, rb), confidence),
-        p_nmac_with_ci=_interval(ra / rw, confidence),
-        p_nmac_without_ci=_interval(rb / rw, confidence),
-        induced_nmac_ci=_interval(rc, confidence),
+        risk_ratio_ci=_interval(_ratio(ra, rb), confidence, total_a if total_b > 0 else math.nan, ratio_upper(total_b)),
+        p_nmac_with_ci=_interval(ra / rw, confidence, total_a, u),
+        p_nmac_without_ci=_interval(rb / rw, confidence, total_b, u),
+        induced_nmac_ci=_interval(rc, confidence, total_c, u * total_w),
         confidence=confidence,
         bootstrap_replicates=n_bootstrap,
-        effective_sample_size=total_w**2 / weighted_sum(k, w * w),
+        effective_sample_size=effective,
         lowc=lowc,
     )
