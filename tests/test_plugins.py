@@ -101,6 +101,22 @@ def test_registration_names_the_field_of_a_wrong_declaration(change, message):
     assert "wrong" not in losca.law_names()
 
 
+
+def test_a_declaration_in_numpy_numbers_lists_as_in_floats(monkeypatch):
+    """numpy's numbers are numbers; `losca laws --json` and every output then write plain floats (a
+    float32 default broke the JSON writer)."""
+    import losca.flight.laws as registry
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    offset = ABEAM.params["offset"]
+    register_law(Law("numpy-abeam", ABEAM.command, params={"k": Param(np.float32(1.0), np.int64(0), np.float64(10.0)), "offset": offset},
+                     memory={"side": np.float32(0.0)}))  # fmt: skip
+    listed = losca_cli("laws", "--json")
+    assert listed.returncode == 0 and json.loads(listed.stdout)["numpy-abeam"]["params"]["k"] == {
+        "default": 1.0, "low": 0.0, "high": 10.0, "unit": "", "doc": "", "choices": []}  # fmt: skip
+    chosen = make_law("numpy-abeam")  # what run, campaign and compare write into their JSON
+    assert chosen.params == {"k": 1.0, "offset": offset.default} and type(chosen.params["k"]) is float
+
 def test_a_plugin_that_does_not_register_is_named_by_every_command(tmp_path, monkeypatch, capsys):
     from importlib.metadata import EntryPoint
 

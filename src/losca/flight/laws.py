@@ -151,10 +151,11 @@ class Law:
             "full_info": self.full_info,
             "description": self.description,
             "params": {
-                k: {"default": v.default, "low": v.low, "high": v.high, "unit": v.unit, "doc": v.doc, "choices": list(v.choices)}
+                k: {"default": v.default if v.choices else float(v.default), "low": None if v.low is None else float(v.low),
+                    "high": None if v.high is None else float(v.high), "unit": v.unit, "doc": v.doc, "choices": list(v.choices)}
                 for k, v in self.params.items()
-            },
-            "memory": dict(self.memory),
+            },  # fmt: skip
+            "memory": {k: float(v) for k, v in self.memory.items()},
             "intruders": self.intruders,
         }
 
@@ -430,7 +431,7 @@ def make_law(name: str, **params) -> LawChoice:
         Unknown law or parameter, a value outside its bounds or choices.
     """
     law = get_law(name)
-    values = {k: v.default for k, v in law.params.items()}
+    values = {k: v.default if v.choices else float(v.default) for k, v in law.params.items()}
     for key, value in params.items():
         if key not in law.params:
             raise ScenarioError(f"law {name!r} has no parameter {key!r} (has: {', '.join(law.params) or 'none'})")
