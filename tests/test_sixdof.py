@@ -115,6 +115,19 @@ def test_the_six_dof_functions_name_a_wrong_argument_before_jsbsim_runs():
         turn_rate_response(frequencies=[0.0])
 
 
+
+def test_the_trimmed_speeds_the_error_gives_are_where_jsbsim_trims():
+    """``TRIMMED_SPEEDS`` (what the error says) was measured every 2 m/s: each end trims, 2 m/s beyond does not."""
+    from losca.errors import LoscaError
+    from losca.sixdof import TRIMMED_SPEEDS
+
+    for aircraft, (low, high) in TRIMMED_SPEEDS.items():
+        for speed in (low, high):
+            JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed)
+        for speed in (low - 2.0, high + 2.0):
+            with pytest.raises(LoscaError, match=f"cannot trim the {aircraft} in level flight at {speed:g} m/s"):
+                JSBSimAircraft(aircraft, 0.0, 0.0, 0.0, speed)
+
 def test_a_speed_the_aircraft_cannot_trim_at_is_one_line_that_says_what_it_can(tmp_path, capsys):
     """A scenario flown at 60 m/s gave JSBSim's TrimFailureError with a traceback."""
     text = _builtin_files()["paper-scenario-1-v1"].read_text()

@@ -57,7 +57,8 @@ EARTH_RADIUS = 6_371_000.0
 AIRCRAFT = ("J3Cub", "c172p", "c172x")
 TRIMMED_SPEEDS = {"J3Cub": (18.0, 46.0), "c172p": (26.0, 68.0), "c172x": (22.0, 64.0)}
 """Airspeeds [m/s] at which each aircraft trimmed in level flight at 300 m, tried every 2 m/s from 4 to
-88 m/s (JSBSim 1.3.3, 2026-12-25; docs/sixdof.md): what an error says where a trim fails."""
+88 m/s (JSBSim 1.3.3, 2026-12-25; docs/sixdof.md): what an error says where a trim fails. A test checks
+that each end trims and that 2 m/s beyond it does not."""
 
 
 def _jsbsim():
