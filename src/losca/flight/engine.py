@@ -302,13 +302,15 @@ def check_batch(batch) -> None:
             row, column = np.argwhere(wrong)[0]
             must = "finite" if name == "x0" else "a number, not NaN"
             raise ParameterError(f"batch.{name}[{row}] ({fields[column]}) must be {must} (got {float(values[row, column])})")
+    sensor = np.asarray(batch.sensor, dtype=np.float64)
     for column in (SENSOR.latency, SENSOR.frame_dt):
-        negative = np.flatnonzero(np.asarray(batch.sensor, dtype=np.float64)[:, column] < 0.0)
+        negative = np.flatnonzero(sensor[:, column] < 0.0)
         if negative.size:
             row = negative[0]
-            raise ParameterError(f"batch.sensor[{row}] ({SENSOR._fields[column]}) must be >= 0 s (got {float(batch.sensor[row, column])})")
-    if batch.track is not None and np.isnan(np.asarray(batch.track, dtype=np.float64)).any():
-        raise ParameterError(f"batch.track must hold numbers, not NaN (row {int(np.argwhere(np.isnan(batch.track))[0][0])})")
+            raise ParameterError(f"batch.sensor[{row}] ({SENSOR._fields[column]}) must be >= 0 s (got {float(sensor[row, column])})")
+    missing = np.argwhere(np.isnan(np.asarray(batch.track, dtype=np.float64))) if batch.track is not None else ()
+    if len(missing):
+        raise ParameterError(f"batch.track must hold numbers, not NaN (row {int(missing[0][0])})")
     if np.any(batch.obstacle[:, OBSTACLE.kind] == OBSTACLE_TRACK) and (batch.track is None or np.shape(batch.track)[1] < 2):
         raise ParameterError("batch.track must hold at least 2 samples per row where an obstacle flies a track (OBSTACLE_TRACK)")
 
