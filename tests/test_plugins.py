@@ -122,6 +122,7 @@ def test_a_plugin_that_does_not_register_is_named_by_every_command(tmp_path, mon
 
     import losca.flight.laws as registry
     from losca.cli import main
+    from losca.errors import PluginError
 
     (tmp_path / "broken_laws.py").write_text("from dataclasses import replace\nfrom tests.plugin_law import PAPER_AGAIN\nNOT_A_LAW = 42\nSHADOW = replace(PAPER_AGAIN, name='paper')\n")
     (tmp_path / "unparsable_laws.py").write_text("def law(:\n")
@@ -142,18 +143,21 @@ def test_a_plugin_that_does_not_register_is_named_by_every_command(tmp_path, mon
         r"fix it or remove the entry point"
     )
     for _ in range(2):  # not only the first time: no command flies the registry without them
-        with pytest.raises(ScenarioError) as raised:
+        with pytest.raises(PluginError) as raised:
             losca.law_names()
         assert re.fullmatch(expected, str(raised.value)), str(raised.value)
-    assert main(["laws"]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and err.startswith("error: law plugin number = broken_laws:NOT_A_LAW")
+    monkeypatch.chdir(tmp_path)
+    for command in (["laws"], ["run", "paper-scenario-1-v1", "--out", "run"], ["campaign", "straight-line-v1", "--n", "3"]):
+        assert main(command) == 2  # the plugin's line as it is, not as a fault of the scenario's avoidance.law
+        out, err = capsys.readouterr()
+        assert out == "" and err.count("\n") == 1 and err.startswith("error: law plugin number = broken_laws:NOT_A_LAW"), err
+    assert not (tmp_path / "run").exists() and not (tmp_path / "losca-out").exists()
     assert "abeam" in registry._REGISTRY  # the plugin that loads is registered beside the report of the others
 
     for name, value in (("_REGISTRY", {}), ("_LOADED", False), ("_PLUGIN_PROBLEMS", ())):
         monkeypatch.setattr(registry, name, value)
     points[:] = [EntryPoint("shadow", "broken_laws:SHADOW", "losca.laws")]
-    with pytest.raises(ScenarioError, match=r"^law plugin shadow = broken_laws:SHADOW: a law named 'paper' is registered already \(built in or by another plugin\); rename it$"):
+    with pytest.raises(PluginError, match=r"^law plugin shadow = broken_laws:SHADOW: a law named 'paper' is registered already \(built in or by another plugin\); rename it$"):
         losca.law_names()
 
 

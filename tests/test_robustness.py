@@ -333,11 +333,12 @@ def _api_calls():
     from losca import fly, load_scenario, lower_scenario, make_law, register_law, sensor_profile, simulate
     from losca.evaluation.campaign import plan_campaign, run_campaign
     from losca.evaluation.compare import compare_laws
-    from losca.evaluation.encounters import draw_encounters, load_campaign_spec
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
     from losca.evaluation.hindsight import hindsight_bound
     from losca.evaluation.tuning import tune
     from losca.mitll import load_model, sample_tracks
     from losca.mitll.tracks import sample_initial
+    from losca.report.reproduce import reproduce
     from losca.seeds import generator
     from losca.sixdof import eta_loop_margins, fly_sixdof, steady_turn_error
     from losca.theory.certificate import certify
@@ -385,6 +386,12 @@ def _api_calls():
         yield "k", lambda: eta_loop_margins(bad, [0.1, 1.0], [1.0, 0.5])
         yield "n", lambda: sample_initial(fwse, bad, generator(1, 0))
         yield "prior", lambda: sample_initial(fwse, 2, generator(1, 0), prior=bad)
+        yield "avoidance", lambda: simulate(scenario, avoidance=bad)
+        yield "avoidance", lambda: lower(spec, draw_encounters(spec, generator(1, 0), 0, 2), bad)
+        yield "record", lambda: fly(lower_scenario(scenario), record=bad)
+        yield "replace", lambda: register_law(paper.law, replace=bad)
+        yield "resume", lambda: run_campaign(plan_campaign(spec, 10, 1), "resumed", resume=bad)
+        yield "horizon_cap", lambda: reproduce(Path("reproduced"), horizon_cap=bad)
     yield "scenario", lambda: simulate(None)
     yield "batch", lambda: fly(None)
 
@@ -406,7 +413,7 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path
             refused += 1
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
-    assert refused >= 380
+    assert refused >= 530
 
 
 def test_a_file_with_a_byte_order_mark_reads_as_without(tmp_path):
@@ -498,6 +505,7 @@ def test_a_batch_with_a_nan_or_an_impossible_value_is_refused(group, column, val
         (["run", "paper-scenario-1-v1", "--obstacle-speed", "NaN"], "--obstacle-speed must be a finite number in [0, 1000] (got 'NaN')"),
         (["campaign", "straight-line-v1", "--n", "3", "--max-risk-ratio=nan"], "--max-risk-ratio must be a finite number >= 0 (got 'nan')"),
         (["certify", "--cd", "20"], "--cd must be less than or equal to 10 (got '20')"),
+        (["reproduce", "--horizon-cap", "10"], "horizon_cap must be a number in [33, 100000] s (got 10.0)"),
     ],
 )
 def test_a_nan_option_is_named_as_not_a_number(tmp_path, capsys, monkeypatch, args, message):

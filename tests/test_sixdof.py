@@ -137,7 +137,7 @@ def test_a_speed_the_aircraft_cannot_trim_at_is_one_line_that_says_what_it_can(t
     err = capsys.readouterr().err
     assert err == (
         "error: JSBSim cannot trim the J3Cub in level flight at 60 m/s and 300 m; the aircraft trim at about "
-        "J3Cub 18-46, c172p 26-68, c172x 22-64 m/s: give the UAV a speed its aircraft can fly (--aircraft)\n"
+        "J3Cub 18-46, c172p 26-68, c172x 22-64 m/s: give the UAV a speed its aircraft can fly, or choose another aircraft (`aircraft`, --aircraft)\n"
     )
     assert not (tmp_path / "out").exists()
 

@@ -56,6 +56,9 @@ def test_a_sum_configuration_is_refused_without_ignore_sum():
     steps, _ = load_scenario(DAA / "H1_SUM.daa")
     with pytest.raises(WellClearError, match="pass --ignore-sum"):
         alerting_rows(steps, load_configuration("DO_365B_SUM"))
+    for not_a_flag in ("false", 0, None):  # read by its truth value, "false" would have ignored SUM
+        with pytest.raises(WellClearError, match="ignore_sum must be True or False"):
+            alerting_rows(steps, load_configuration("DO_365B_SUM"), ignore_sum=not_a_flag)
 
 
 def test_cli_csv_and_json(tmp_path, capsys):

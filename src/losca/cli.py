@@ -340,7 +340,7 @@ def _headline(cert) -> dict:
 def reproduce(
     out: Path = typer.Option(Path("losca-out/reproduce"), help="Output folder."),
     force: bool = typer.Option(False, "--force", help="Write into a non-empty --out."),
-    horizon_cap: Optional[float] = typer.Option(None, min=1e-3, max=1e5, help="Cap both scenarios' horizon [s] (smoke runs).", hidden=True),
+    horizon_cap: Optional[float] = typer.Option(None, help="Cap both scenarios' horizon [s], 33 s at least (smoke runs).", hidden=True),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json."),
 ) -> None:
     """Reproduce the paper: both scenarios, Figs. 3-10, summary.json and the claims table."""

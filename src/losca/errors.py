@@ -17,6 +17,11 @@ class ParameterError(LoscaError, ValueError):
     """A numeric parameter of an API call is outside its domain."""
 
 
+class PluginError(LoscaError):
+    """An installed ``losca.laws`` entry point does not load or does not register. Not a ValueError: no
+    scenario or spec field it is met in is at fault, so a validator passes it on as it is."""
+
+
 def is_number(value) -> bool:
     """True for a real number (Python's or numpy's); a bool is not one."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
@@ -29,6 +34,16 @@ def check_integer(name: str, value, low: int, high: int | None = None) -> int:
         bound = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise ParameterError(f"{name} must be an integer {bound} (got {value!r})")
     return int(value)
+
+
+def check_flag(name: str, value, error: type[LoscaError] = ParameterError) -> bool:
+    """``value`` as a bool if it is one (numpy's too); otherwise ``error`` naming ``name``. A string such as
+    ``"false"`` or a number is refused rather than read by its truth value."""
+    import numpy as np
+
+    if not isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be True or False (got {type(value).__name__} {value!r})")
+    return bool(value)
 
 
 def check_path(name: str, value, error: type[LoscaError] = ParameterError):

@@ -155,7 +155,7 @@ class JSBSimAircraft:
                 ranges = ", ".join(f"{a} {low:g}-{high:g}" for a, (low, high) in TRIMMED_SPEEDS.items())
                 raise LoscaError(
                     f"JSBSim cannot trim the {aircraft} in level flight at {speed:g} m/s and {altitude:g} m; the aircraft trim at "
-                    f"about {ranges} m/s: give the UAV a speed its aircraft can fly (--aircraft)"
+                    f"about {ranges} m/s: give the UAV a speed its aircraft can fly, or choose another aircraft (`aircraft`, --aircraft)"
                 ) from None
         self.trim_throttle = fdm["fcs/throttle-cmd-norm"]
         self.trim_elevator = fdm["fcs/elevator-cmd-norm"]

@@ -26,7 +26,7 @@ from ..core import engine as K
 from ..core import libm, switching
 from ..core.geometry import wrap_angle
 from ..core.kinematics import propagate_arc
-from ..errors import ParameterError, check_integer
+from ..errors import ParameterError, check_flag, check_integer
 from ..flight.engine import Batch, fly
 from ..flight.laws import LawChoice
 from ..flight.lowering import guidance_rows, initial_states, intruder_rows, obstacle_rows, run_rows, uav_rows
@@ -493,6 +493,7 @@ def lower(
     -------
     Batch
     """
+    avoidance = check_flag("avoidance", avoidance)
     n = draws.index.shape[0]
     avo = spec.avoidance
     uav, state, path = uav_rows(spec.uav, n)

@@ -20,7 +20,7 @@ from ..core.dispatch import KERNEL_LAWS, CommandNaNError, KernelCacheError, LawS
 from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COLUMNS, RUN, STATE, SUMMARY, UAV, simulate_batch
 from ..core.sensors import SENSOR
 from ..core.switching import NEVER, SWITCH
-from ..errors import LoscaError, ParameterError, check_integer
+from ..errors import LoscaError, ParameterError, check_flag, check_integer
 from .laws import Law, LawChoice, contract_problem
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
@@ -180,6 +180,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
     if kernel not in KERNELS:
         raise ParameterError(f"kernel must be one of {', '.join(KERNELS)} (got {kernel!r})")
     threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
+    record = check_flag("record", record)
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
         need = n * (batch.n_steps + 1) * len(RECORD) * 8 / 2**30

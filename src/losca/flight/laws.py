@@ -21,7 +21,7 @@ from importlib.metadata import entry_points
 import numpy as np
 
 from ..core.dispatch import FIRST_ENGAGED, FULL_INFO, KERNEL_LAWS, LOS, MOST_THREATENING, SUM, KernelLaw
-from ..errors import ScenarioError, is_number
+from ..errors import PluginError, ScenarioError, check_flag, is_number
 from ..version import __version__
 
 __all__ = ["FULL_INFO", "LOS", "Law", "LawChoice", "Param", "law_names", "get_law", "make_law", "parse_law", "parse_laws", "register_law"]
@@ -298,6 +298,7 @@ def register_law(law: Law, *, replace: bool = False) -> Law:
     """
     _load()
     _check(law)
+    replace = check_flag("replace", replace, ScenarioError)
     if law.name in _REGISTRY and not replace and _REGISTRY[law.name] is not law:
         raise ScenarioError(f"a law named {law.name!r} is registered already; pass replace=True to replace it")
     _REGISTRY[law.name] = law
@@ -323,7 +324,7 @@ def _load() -> None:
             register_law(importlib.import_module(f"losca.laws.{module}").LAW)
         _PLUGIN_PROBLEMS = tuple(problem for point in entry_points(group=ENTRY_POINT_GROUP) if (problem := _plugin_problem(point)))
     if _PLUGIN_PROBLEMS:
-        raise ScenarioError("; ".join(_PLUGIN_PROBLEMS))
+        raise PluginError("; ".join(_PLUGIN_PROBLEMS))
 
 
 def _plugin_problem(point) -> str | None:

@@ -17,7 +17,7 @@ from ..core import engine as K
 from ..core import switching
 from ..core.layout import pack
 from ..core.sensors import SENSOR
-from ..errors import ScenarioError, check_number
+from ..errors import ScenarioError, check_flag, check_number
 from ..spec import MAX_SPEED
 from .engine import Batch, fly
 from .laws import LawChoice, make_law
@@ -288,6 +288,7 @@ def lower_scenario(
         Override of the scenario's sensor (a profile name or a spec).
     """
     scenario = as_scenario(scenario)
+    avoidance = check_flag("avoidance", avoidance, ScenarioError)
     obstacle = scenario.obstacle
     if obstacle_speed is not None:
         obstacle_speed = check_number("obstacle_speed", obstacle_speed, 0.0, MAX_SPEED, "m/s", ScenarioError)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import check_flag
 from ..evaluation.campaign import CampaignResult, report_markdown
 
 
@@ -22,6 +23,7 @@ def write_report(result: CampaignResult, figures: bool = True) -> list[Path]:
     list of Path
         The files of the report, summary.json first.
     """
+    figures = check_flag("figures", figures)
     out = result.out
     tables = out / "tables.md"
     tables.write_text(report_markdown(result.summary) + "\n", encoding="utf-8")

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import defaults as D
+from ..errors import check_number
 from ..flight.sim import SimulationResult, simulate
 from ..jsonio import write_json
 from ..provenance import platform_record
@@ -263,8 +264,8 @@ def reproduce(out_dir: Path, *, horizon_cap: float | None = None, progress=None)
         Output folder: Figs. 3-10, ``summary.json``, ``claims.md`` and ``series.json`` (every case's
         distance, with and without avoidance, once a second, for the HTML report).
     horizon_cap : float, optional
-        Shorten both scenarios to at most this horizon [s] (smoke tests); the claims then describe the
-        shortened runs.
+        Shorten both scenarios to at most this horizon [s] (smoke tests), no shorter than the later
+        switch-on (33 s, scenario 1's t1); the claims then describe the shortened runs.
     progress : callable, optional
         Called with the number of cases flown so far (of :data:`CASES`).
 
@@ -272,8 +273,11 @@ def reproduce(out_dir: Path, *, horizon_cap: float | None = None, progress=None)
     -------
     Reproduction
     """
-    scenario1 = _capped(load_scenario(SCENARIO_1), horizon_cap)
-    scenario2 = _capped(load_scenario(SCENARIO_2), horizon_cap)
+    scenario1, scenario2 = load_scenario(SCENARIO_1), load_scenario(SCENARIO_2)
+    if horizon_cap is not None:
+        switched_on = max(scenario1.avoidance.switch.t_on, scenario2.avoidance.switch.t_on)
+        check_number("horizon_cap", horizon_cap, switched_on, 1e5, "s")
+    scenario1, scenario2 = _capped(scenario1, horizon_cap), _capped(scenario2, horizon_cap)
     s1 = []
     for k, v in enumerate(PAPER_OBSTACLE_SPEEDS):
         s1.append((simulate(scenario1, obstacle_speed=v), simulate(scenario1, obstacle_speed=v, avoidance=False)))

@@ -18,6 +18,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from ..errors import check_flag
 from .config import Configuration, Detector, WellClearError
 from .daa import Step
 
@@ -200,6 +201,7 @@ def alerting_rows(steps: Iterable[Step], config: Configuration, ignore_sum: bool
     -------
     list of AlertRow
     """
+    ignore_sum = check_flag("ignore_sum", ignore_sum, WellClearError)
     if config.uses_sum() and not ignore_sum:
         raise WellClearError(
             "the configuration uses WCV_TAUMOD_SUM detectors (sensor uncertainty mitigation), which losca does not evaluate;"
