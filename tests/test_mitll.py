@@ -46,6 +46,7 @@ def test_first_parent_varies_fastest(name):
         (lambda t: t.replace("# resample_rates", "# resample_ratez"), "unknown section 'resample_ratez'"),
         (lambda t: t[: t.index("# boundaries")], "missing section"),
         (lambda t: t.replace("# r_initial\n", "# r_initial\n9 "), "r_initial must hold"),
+        (lambda t: t.replace("# r_initial\n4 ", "# r_initial\ninf ").replace("# r_transition\n4 ", "# r_transition\ninf "), "r_initial must hold"),
         (lambda t: t.replace("# N_transition\n", "# N_transition\n1 "), "N_transition holds 51745 numbers, its tables need 51744"),
     ],
 )

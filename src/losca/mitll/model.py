@@ -197,7 +197,7 @@ def _network(sections: dict, suffix: str, name: str) -> tuple[tuple[str, ...], t
         raise ModelFileError(f"{name}: G_{suffix} must be a {n} x {n} matrix of 0 and 1")
     parents = tuple(tuple(p for p in range(n) if rows[p][c] == "1") for c in range(n))
     r = _numbers(sections[f"r_{suffix}"], name, f"r_{suffix}")
-    if r.shape != (n,) or np.any(r < 1) or np.any(r != np.round(r)):
+    if r.shape != (n,) or not np.all(np.isfinite(r)) or np.any(r < 1) or np.any(r != np.round(r)):
         raise ModelFileError(f"{name}: r_{suffix} must hold {n} positive integers (got {r.size} values)")
     counts = _numbers(sections[f"N_{suffix}"], name, f"N_{suffix}")
     if np.any(counts < 0) or not np.all(np.isfinite(counts)):
