@@ -81,6 +81,10 @@ def test_cli_csv_and_json(tmp_path, capsys):
         ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [parsec], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,0,0,0,0,0,0\n", r"unknown unit \[parsec\]"),
         ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [nmi], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,nan,0,0,0,0,0\n", r"bad.daa:3: sy must be a finite number \(got 'nan'\)"),
         ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [nmi], [nmi], [ft], [knot], [knot], [fpm], [s]\nA,0,0,0,0,0,0,inf\n", r"bad.daa:3: time must be a finite number \(got 'inf'\)"),
+        # a huge speed overflowed the geodetic projection (math domain error); a latitude beyond the pole was projected
+        ("NAME, lat, lon, alt, vx, vy, vz, time\n[none], [deg], [deg], [ft], [knot], [knot], [fpm], [s]\nA,34,-117,17000,1e308,200,0,0\n", r"bad.daa:3: a speed of 5.14444e\+307 m/s is beyond 1000 m/s"),
+        ("NAME, lat, lon, alt, vx, vy, vz, time\n[none], [deg], [deg], [ft], [knot], [knot], [fpm], [s]\nA,134,-117,17000,0,200,0,0\n", r"bad.daa:3: lat must be in \[-90, 90\] deg \(got '134' \[deg\]\)"),
+        ("NAME, sx, sy, sz, vx, vy, vz, time\n[none], [m], [m], [m], [knot], [knot], [fpm], [s]\nA,0,1e300,0,0,0,0,0\n", r"bad.daa:3: sy must be within \+-1e\+07 m \(got '1e300'\)"),
     ],
 )
 def test_malformed_scenarios_name_the_problem(text, match):
@@ -95,6 +99,9 @@ def test_malformed_scenarios_name_the_problem(text, match):
         ("corective_region = NEAR\n", r"unknown key 'corective_region': neither a DAIDALUS v2 parameter nor one of an alerter that 'alerters' names \(DWC_Phase_I, DWC_Phase_II, DWC_Non_Coop\); check its spelling"),
         ("TCASII_alert_1_region = NEAR\n", r"unknown key 'TCASII_alert_1_region'"),
         ("alerting_m = 0\nalerting_n = 0\n", r"losca evaluates the M-of-N filter with integers 1 <= alerting_m <= alerting_n \(got 0, 0\)"),
+        ("horizontal_nmac = 500.0 0\n", r"mine.conf: horizontal_nmac must be a finite number >= 0 \(got '500.0 0'\)"),
+        ("DWC_Phase_I_alert_2_region = MIDDLE\n", r"mine.conf: DWC_Phase_I_alert_2_region must be one of NONE, FAR, MID, NEAR \(got 'MIDDLE'\)"),
+        ("corrective_region = mid\n", r"mine.conf: corrective_region must be one of NONE, FAR, MID, NEAR \(got 'mid'\)"),
     ],
 )
 def test_a_configuration_key_that_is_no_daidalus_parameter_is_refused(extra, match):

@@ -149,6 +149,17 @@ def _number(values: dict, key: str, name: str, low: float = 0.0) -> float:
     return value
 
 
+REGIONS = ("NONE", "FAR", "MID", "NEAR")
+"""The bands regions an alert level (and ``corrective_region``) may name."""
+
+
+def _region(values: dict, key: str, default: str, name: str) -> str:
+    region = values.get(key, default)
+    if region not in REGIONS:
+        raise WellClearError(f"{name}: {key} must be one of {', '.join(REGIONS)} (got {region!r})")
+    return region
+
+
 def _alerter_names(values: dict) -> list[str]:
     return [a.strip() for a in str(values.get("alerters", "")).split(",") if a.strip()]
 
@@ -205,7 +216,7 @@ def parse_configuration(text: str, name: str = "<configuration>") -> Configurati
             )
             levels.append(
                 Level(
-                    str(values.get(f"{alerter}_alert_{k}_region", "NONE")),
+                    _region(values, f"{alerter}_alert_{k}_region", "NONE", name),
                     _number(values, f"{alerter}_alert_{k}_alerting_time", name),
                     _number(values, f"{alerter}_alert_{k}_early_alerting_time", name),
                     detector,
@@ -225,10 +236,10 @@ def parse_configuration(text: str, name: str = "<configuration>") -> Configurati
         persistence_time=_number(values, "persistence_time", name),
         alerting_m=int(m),
         alerting_n=int(n),
-        corrective_region=str(values.get("corrective_region", "MID")),
+        corrective_region=_region(values, "corrective_region", "MID", name),
         alerters=tuple(alerters),
-        horizontal_nmac=float(values.get("horizontal_nmac", 500 * 0.3048)),
-        vertical_nmac=float(values.get("vertical_nmac", 100 * 0.3048)),
+        horizontal_nmac=_number({"horizontal_nmac": 500 * 0.3048, **values}, "horizontal_nmac", name),
+        vertical_nmac=_number({"vertical_nmac": 100 * 0.3048, **values}, "vertical_nmac", name),
         values=values,
     )
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import check_path
+from ..spec import MAX_COORDINATE, MAX_SPEED
 from .config import UNITS, WellClearError, parse_values
 
 __all__ = ["EARTH_RADIUS", "Aircraft", "Step", "load_scenario", "parse_scenario"]
@@ -74,7 +75,7 @@ def _local(a: Aircraft, own: Aircraft) -> tuple[tuple[float, float, float], tupl
     e, n = _project(a.p0, a.p1, own.p0, own.p1)
     track = math.atan2(a.ve, a.vn)
     d = math.hypot(a.ve, a.vn) * 10.0 / EARTH_RADIUS
-    lat2 = math.asin(math.sin(a.p0) * math.cos(d) + math.cos(a.p0) * math.sin(d) * math.cos(track))
+    lat2 = math.asin(max(-1.0, min(1.0, math.sin(a.p0) * math.cos(d) + math.cos(a.p0) * math.sin(d) * math.cos(track))))
     lon2 = a.p1 + math.atan2(math.sin(track) * math.sin(d) * math.cos(a.p0), math.cos(d) - math.sin(a.p0) * math.sin(lat2))
     e2, n2 = _project(lat2, lon2, own.p0, own.p1)
     return (e, n, a.alt), ((e2 - e) / 10.0, (n2 - n) / 10.0, a.vz)
@@ -138,11 +139,20 @@ def parse_scenario(text: str, name: str = "<scenario>") -> tuple[list[Step], dic
         not_finite = next((c for c, v in value.items() if not math.isfinite(v)), None)
         if not_finite is not None:
             raise WellClearError(f"{name}:{number}: {not_finite} must be a finite number (got {fields[col[not_finite]]!r})")
+        if geodetic and not -math.pi / 2 <= value["lat"] <= math.pi / 2:
+            raise WellClearError(f"{name}:{number}: lat must be in [-90, 90] deg (got {fields[col['lat']]!r} [{units[col['lat']] or 'deg'}])")
         if polar:
             trk, gs = value["trk"], value["gs"]
             ve, vn, vz = gs * math.sin(trk), gs * math.cos(trk), value["vs"]
         else:
             ve, vn, vz = value["vx"], value["vy"], value["vz"]
+        if max(math.hypot(ve, vn), abs(vz)) > MAX_SPEED:
+            raise WellClearError(
+                f"{name}:{number}: a speed of {max(math.hypot(ve, vn), abs(vz)):.6g} m/s is beyond {MAX_SPEED:g} m/s (check the velocity columns' units)"
+            )
+        far = next((c for c in positions if c != "lat" and c != "lon" and abs(value[c]) > MAX_COORDINATE), None)
+        if far is not None:
+            raise WellClearError(f"{name}:{number}: {far} must be within +-{MAX_COORDINATE:g} m (got {fields[col[far]]!r})")
         aircraft = Aircraft(fields[col["name"]], alerter, geodetic, value[positions[0]], value[positions[1]], value[positions[2]], ve, vn, vz)
         t = value["time"]
         if steps and steps[-1].time == t:
