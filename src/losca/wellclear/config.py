@@ -150,7 +150,7 @@ def _number(values: dict, key: str, name: str, low: float = 0.0) -> float:
 
 
 REGIONS = ("NONE", "FAR", "MID", "NEAR")
-"""The bands regions an alert level (and ``corrective_region``) may name."""
+"""The bands' regions an alert level (and ``corrective_region``) may name."""
 
 
 def _region(values: dict, key: str, default: str, name: str) -> str:
