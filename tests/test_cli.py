@@ -138,3 +138,30 @@ def test_every_figure_is_drawn_with_the_collector_paused_and_restored(scenario2,
     finally:
         (gc.enable if was else gc.disable)()
     assert seen == [False, False]
+
+
+def test_the_console_script_exits_with_mains_code_and_a_frozen_collector(monkeypatch):
+    """``losca`` and ``python -m losca`` go through ``console_script``, which exits with ``main``'s code after
+    ``gc.freeze()`` (the interpreter's teardown then skips traversing numba's objects); ``main`` alone
+    leaves the collector as it was."""
+    import gc
+    import runpy
+    from importlib.metadata import entry_points
+
+    import losca.cli as cli
+
+    assert [point.value for point in entry_points(group="console_scripts", name="losca")] == ["losca.cli:console_script"]
+    called = []
+    monkeypatch.setattr(cli, "console_script", lambda: called.append("console_script"))
+    runpy.run_module("losca", run_name="__main__")
+    assert called == ["console_script"]
+    monkeypatch.undo()
+    before = gc.get_freeze_count()
+    assert cli.main(["scenarios"]) == 0 and gc.get_freeze_count() == before
+    monkeypatch.setattr(cli, "main", lambda: 3)
+    try:
+        with pytest.raises(SystemExit) as exit_:
+            cli.console_script()
+        assert exit_.value.code == 3 and gc.get_freeze_count() > before
+    finally:
+        gc.unfreeze()

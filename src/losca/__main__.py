@@ -1,3 +1,3 @@
-from .cli import main
+from .cli import console_script
 
-raise SystemExit(main())
+console_script()

@@ -3,6 +3,7 @@ written when a command refuses its input."""
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import time
@@ -940,3 +941,18 @@ def main(argv: list[str] | None = None) -> int:
         typer.echo(f"error: {exc.filename or 'output'}: {exc.strerror or type(exc).__name__}", err=True)
         return 2
     return code if isinstance(code, int) else 0
+
+
+def console_script() -> None:
+    """The ``losca`` console script and ``python -m losca``: :func:`main`, then exit with its code.
+
+    Before the exit it moves every object the garbage collector tracks into its permanent generation
+    (:func:`gc.freeze`), so that the interpreter's teardown frees them by reference count without its
+    collections traversing them: once numba had loaded a kernel, the teardown took 0.55-0.67 s of every
+    command after its last line, and 0.05-0.07 s so (docs/performance.md, "The interpreter's exit").
+    ``atexit`` handlers and the flush of the standard streams run as before. :func:`main` itself, which
+    tests and notebooks call, leaves the collector alone.
+    """
+    code = main()
+    gc.freeze()
+    raise SystemExit(code)
