@@ -3,7 +3,7 @@ around them (a benchmark for the Dask goal in README.md, never a test).
 
     python benchmarks/dask_timeline.py [--workers 2] [--n 100000] [--seed 1] [--in-process]
 
-Starts a :class:`distributed.LocalCluster` as ``losca campaign --dask local`` does (single-threaded
+Starts the :class:`distributed.LocalCluster` that ``losca campaign --dask local`` starts (single-threaded
 worker processes; with ``--in-process``, workers in this process, as threads), records its task stream
 while :func:`losca.evaluation.campaign.run_campaign` flies ``straight-line-v1`` on it, then writes the
 report; as in ``losca campaign``, the cluster is closed before the report is written. Prints JSON: the
@@ -34,23 +34,29 @@ def main() -> int:
 
     import distributed
 
-    from losca.evaluation.campaign import plan_campaign, run_campaign
+    from losca.evaluation.campaign import _dask_client, plan_campaign, run_campaign
     from losca.evaluation.encounters import load_campaign_spec
     from losca.report.campaign_report import write_report
 
     plan = plan_campaign(load_campaign_spec("straight-line-v1"), args.n, args.seed)
     marks = {}
-    workers = {"worker_class": distributed.Worker} if args.in_process else {}
     with tempfile.TemporaryDirectory() as folder:
-        with distributed.LocalCluster(
-            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None, **workers
-        ) as cluster:
-            with distributed.Client(cluster) as client:
-                marks["cluster_up_s"] = time.perf_counter() - began
-                with distributed.get_task_stream(client) as stream:
-                    result = run_campaign(plan, Path(folder) / "campaign", dask=cluster.scheduler_address)
-                marks["campaign_returned_s"] = time.perf_counter() - began
-                workers_cpu = sum(client.run(lambda: sum(os.times()[:2])).values())
+        if args.in_process:
+            cluster = distributed.LocalCluster(
+                n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None, worker_class=distributed.Worker
+            )
+            client = distributed.Client(cluster)
+        else:
+            client, cluster = _dask_client("local", args.workers)
+        try:
+            marks["cluster_up_s"] = time.perf_counter() - began
+            with distributed.get_task_stream(client) as stream:
+                result = run_campaign(plan, Path(folder) / "campaign", dask=cluster.scheduler_address)
+            marks["campaign_returned_s"] = time.perf_counter() - began
+            workers_cpu = sum(client.run(lambda: sum(os.times()[:2])).values())
+        finally:
+            client.close()
+            cluster.close()
         marks["cluster_closed_s"] = time.perf_counter() - began
         write_report(result)
         marks["report_written_s"] = time.perf_counter() - began

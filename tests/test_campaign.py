@@ -131,6 +131,35 @@ def test_a_dask_cluster_equals_local(tmp_path):
             _same_shards(_read_all(local, plan), _read_all(dask, plan))
 
 
+def test_the_local_clusters_workers_freeze_their_collector_at_exit(monkeypatch):
+    """``--dask local`` has each worker register ``gc.freeze`` to run when its process exits (the cluster's
+    close then does not wait on the workers' teardown); a cluster at an address is left as it is."""
+    import atexit
+    import gc
+
+    from losca.evaluation import campaign
+
+    registered, ran = [], []
+    monkeypatch.setattr(atexit, "register", registered.append)
+    campaign._freeze_collector_at_exit()
+    assert registered == [gc.freeze]
+
+    class Client:
+        def __init__(self, cluster, timeout=None):
+            self.cluster = cluster
+
+        def run(self, function):
+            ran.append(function)
+
+    distributed = pytest.importorskip("dask.distributed")
+    monkeypatch.setattr(distributed, "Client", Client)
+    monkeypatch.setattr(distributed, "LocalCluster", lambda **options: options)
+    client, cluster = campaign._dask_client("local", 3)
+    assert ran == [campaign._freeze_collector_at_exit] and cluster["n_workers"] == 3 and client.cluster is cluster
+    client, cluster = campaign._dask_client("tcp://127.0.0.1:8786", 1)
+    assert ran == [campaign._freeze_collector_at_exit] and cluster is None
+
+
 def _inside_a_data_page(path) -> int:
     """A byte offset in the middle of the shard's largest column chunk (its encoded values, not a header)."""
     import pyarrow.parquet as pq

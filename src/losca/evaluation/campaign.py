@@ -7,6 +7,8 @@ and after an interruption and ``resume``. The summary is computed from the shard
 
 from __future__ import annotations
 
+import atexit
+import gc
 import hashlib
 import json
 import os
@@ -511,7 +513,9 @@ def _dask_client(address: str, workers: int):
     distributed = require("dask.distributed", "Dask campaigns")
     if address == "local":
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        return distributed.Client(cluster), cluster
+        client = distributed.Client(cluster)
+        client.run(_freeze_collector_at_exit)
+        return client, cluster
     try:
         return distributed.Client(address, timeout=DASK_TIMEOUT_S), None
     except (OSError, ValueError) as exc:
@@ -522,6 +526,13 @@ def _dask_client(address: str, workers: int):
 
 
 DASK_TIMEOUT_S = 10.0
+
+
+def _freeze_collector_at_exit() -> None:
+    """On each worker of the cluster that ``--dask local`` starts: ``gc.freeze()`` when its process exits, as
+    :func:`losca.cli.console_script` does, so that the cluster's close does not wait on the workers'
+    teardown (0.52-0.59 s for two workers before, 0.06-0.09 s so)."""
+    atexit.register(gc.freeze)
 
 
 def run_campaign(
