@@ -140,10 +140,10 @@ def parse_values(lines, name: str) -> dict:
     return values
 
 
-def _number(values: dict, key: str, name: str, low: float = 0.0) -> float:
-    if key not in values:
+def _number(values: dict, key: str, name: str, low: float = 0.0, default: float | None = None) -> float:
+    if key not in values and default is None:
         raise WellClearError(f"{name}: missing {key}")
-    value = values[key]
+    value = values.get(key, default)
     if not isinstance(value, float) or not math.isfinite(value) or value < low:
         raise WellClearError(f"{name}: {key} must be a finite number >= {low:g} (got {value!r})")
     return value
@@ -238,8 +238,8 @@ def parse_configuration(text: str, name: str = "<configuration>") -> Configurati
         alerting_n=int(n),
         corrective_region=_region(values, "corrective_region", "MID", name),
         alerters=tuple(alerters),
-        horizontal_nmac=_number({"horizontal_nmac": 500 * 0.3048, **values}, "horizontal_nmac", name),
-        vertical_nmac=_number({"vertical_nmac": 100 * 0.3048, **values}, "vertical_nmac", name),
+        horizontal_nmac=_number(values, "horizontal_nmac", name, default=500 * 0.3048),
+        vertical_nmac=_number(values, "vertical_nmac", name, default=100 * 0.3048),
         values=values,
     )
 

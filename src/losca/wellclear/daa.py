@@ -146,11 +146,10 @@ def parse_scenario(text: str, name: str = "<scenario>") -> tuple[list[Step], dic
             ve, vn, vz = gs * math.sin(trk), gs * math.cos(trk), value["vs"]
         else:
             ve, vn, vz = value["vx"], value["vy"], value["vz"]
-        if max(math.hypot(ve, vn), abs(vz)) > MAX_SPEED:
-            raise WellClearError(
-                f"{name}:{number}: a speed of {max(math.hypot(ve, vn), abs(vz)):.6g} m/s is beyond {MAX_SPEED:g} m/s (check the velocity columns' units)"
-            )
-        far = next((c for c in positions if c != "lat" and c != "lon" and abs(value[c]) > MAX_COORDINATE), None)
+        speed = max(math.hypot(ve, vn), abs(vz))
+        if speed > MAX_SPEED:
+            raise WellClearError(f"{name}:{number}: a speed of {speed:.6g} m/s is beyond {MAX_SPEED:g} m/s (check the velocity columns' units)")
+        far = next((c for c in positions if c not in ("lat", "lon") and abs(value[c]) > MAX_COORDINATE), None)
         if far is not None:
             raise WellClearError(f"{name}:{number}: {far} must be within +-{MAX_COORDINATE:g} m (got {fields[col[far]]!r})")
         aircraft = Aircraft(fields[col["name"]], alerter, geodetic, value[positions[0]], value[positions[1]], value[positions[2]], ve, vn, vz)
