@@ -176,6 +176,30 @@ def test_out_that_is_a_file_or_under_a_file(tmp_path, capsys):
     assert file.read_text() == "x"
 
 
+@pytest.mark.parametrize("value", ["0", "-2", "abc", "", "2.5"])
+def test_a_thread_count_numba_cannot_take_is_one_line(tmp_path, capsys, monkeypatch, value):
+    """numba's import raises on NUMBA_NUM_THREADS below 1 and replaces what it cannot read by every core,
+    with a warning; the command line refuses both before anything imports numba."""
+    monkeypatch.setenv("NUMBA_NUM_THREADS", value)
+    out = tmp_path / "o"
+    code, _, err = _cli(capsys, "run", "paper-scenario-1-v1", "--out", out)
+    _answered(code, err)
+    assert code == 2 and f"NUMBA_NUM_THREADS must be a whole number >= 1, the threads a batch may fly on (got {value!r})" in err
+    assert not out.exists()
+    monkeypatch.setenv("NUMBA_NUM_THREADS", " 3")  # numba's int() reads it
+    assert _cli(capsys, "scenarios", "--json")[0] == 0
+
+
+def test_more_workers_than_numba_may_start_says_where_the_limit_comes_from(tmp_path, capsys, monkeypatch):
+    import numba
+
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    out = tmp_path / "c"
+    code, _, err = _cli(capsys, "campaign", "straight-line-v1", "--n", "10", "--workers", "2", "--out", out)
+    assert code == 2 and err == "error: workers must be an integer in [1, 1] (got 2): at most numba's NUMBA_NUM_THREADS (every core unless set)\n"
+    assert not out.exists()
+
+
 def test_run_refuses_a_used_folder_without_force_and_fails_on_violation(tmp_path, capsys):
     out = tmp_path / "o"
     assert _cli(capsys, "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", out, "--json")[0] == 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import sys
 import time
 from contextlib import contextmanager
@@ -910,6 +911,21 @@ def _range_text(low: float | None, high: float | None) -> str:
     return f">= {low:g}" if low is not None else f"<= {high:g}"
 
 
+def _thread_count_problem() -> str | None:
+    """What is wrong with ``NUMBA_NUM_THREADS``, which numba reads as it is imported: below 1 its import
+    raises, and a value that is not a whole number it replaces by every core, with a warning."""
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is None:
+        return None
+    try:
+        threads = int(text)
+    except ValueError:
+        threads = 0
+    if threads >= 1:
+        return None
+    return f"NUMBA_NUM_THREADS must be a whole number >= 1, the threads a batch may fly on (got {text!r}); unset it to fly on every core"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: run the app; a refused input is one line on stderr and exit code 2.
 
@@ -924,6 +940,10 @@ def main(argv: list[str] | None = None) -> int:
         The exit code: 0, 1 (``--fail-on-violation``), or 2 (refused input).
     """
     args = sys.argv[1:] if argv is None else list(argv)
+    problem = _thread_count_problem()
+    if problem is not None:
+        typer.echo(f"error: {problem}", err=True)
+        return 2
     try:
         code = app(args=args or ["--help"], prog_name="losca", standalone_mode=False)
     except typer.Exit as exc:

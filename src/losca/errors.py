@@ -27,12 +27,13 @@ def is_number(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def check_integer(name: str, value, low: int, high: int | None = None) -> int:
+def check_integer(name: str, value, low: int, high: int | None = None, why: str = "") -> int:
     """``value`` as an int if it is an integer (numpy's too; a bool is not) in [low, high] (no upper bound
-    where ``high`` is None); otherwise a :class:`ParameterError` naming ``name``, the range and the value."""
+    where ``high`` is None); otherwise a :class:`ParameterError` naming ``name``, the range and the value,
+    then ``why`` (where the bounds come from) if given."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low or (high is not None and value > high):
         bound = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise ParameterError(f"{name} must be an integer {bound} (got {value!r})")
+        raise ParameterError(f"{name} must be an integer {bound} (got {value!r}){f': {why}' if why else ''}")
     return int(value)
 
 

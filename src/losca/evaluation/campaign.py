@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import LoscaError, ParameterError, check_flag, check_integer, check_path
 from ..extras import require
-from ..flight.engine import BatchSummary, available_threads, run_batch
+from ..flight.engine import THREADS_LIMIT, BatchSummary, available_threads, run_batch
 from ..jsonio import check_output_folder, write_json
 from ..provenance import platform_line, platform_record
 from ..seeds import BOOTSTRAP_KEY, generator
@@ -573,7 +573,7 @@ def run_campaign(
     """
     limit = available_threads() if dask is None else 1024
     workers = (available_threads() if dask is None else 2) if workers is None else workers
-    workers = check_integer("workers", workers, 1, limit)
+    workers = check_integer("workers", workers, 1, limit, THREADS_LIMIT if dask is None else "")
     resume, force = check_flag("resume", resume), check_flag("force", force)
     if resume and force:
         raise ParameterError("--resume and --force exclude each other: --resume keeps the shards, --force discards them")

@@ -60,6 +60,10 @@ RECORD_MEMORY_LIMIT = 2 * 2**30
 """The most memory a recorded run's time series may take [bytes]; estimated before allocating."""
 
 
+THREADS_LIMIT = "at most numba's NUMBA_NUM_THREADS (every core unless set)"
+"""Where the most threads a batch may fly on comes from, for the errors that refuse more."""
+
+
 def available_threads() -> int:
     """Threads a batch may fly on (numba's ``NUMBA_NUM_THREADS``: every core unless set)."""
     return int(numba.config.NUMBA_NUM_THREADS)
@@ -179,7 +183,7 @@ def fly(batch: Batch, threads: int | None = None, record: bool = False, kernel: 
     check_batch(batch)
     if kernel not in KERNELS:
         raise ParameterError(f"kernel must be one of {', '.join(KERNELS)} (got {kernel!r})")
-    threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads())
+    threads = available_threads() if threads is None else check_integer("threads", threads, 1, available_threads(), THREADS_LIMIT)
     record = check_flag("record", record)
     n = len(batch)
     if record and n * (batch.n_steps + 1) * len(RECORD) * 8 > RECORD_MEMORY_LIMIT:
