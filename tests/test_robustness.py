@@ -334,6 +334,21 @@ def test_commands_that_draw_figures_need_no_matplotlib_without_them(tmp_path):
     assert "wrote k/compare.json, k/compare.md" in compared.stdout.replace("\n", "")
 
 
+def test_an_environment_that_matplotlib_or_numba_refuses_is_one_line(tmp_path):
+    """A backend matplotlib does not know in MPLBACKEND made its import raise; with NUMBA_DISABLE_JIT the
+    laws were refused as "not a numba.njit function". Both in a new process, where each is read."""
+    drawn, flown = losca_cli_in_a_new_process(
+        ["reproduce", "--out", "r"],
+        ["campaign", "straight-line-v1", "--n", "10", "--out", "c", "--no-figures"],
+        env={**os.environ, "MPLBACKEND": "nonsense", "NUMBA_DISABLE_JIT": "1"}, cwd=tmp_path,
+    )  # fmt: skip
+    message = "error: figures: matplotlib refuses MPLBACKEND='nonsense'; unset it (losca draws with Agg)\n"
+    assert (drawn.returncode, drawn.stderr) == (2, message)
+    message = "error: numba's compiler is off (NUMBA_DISABLE_JIT is set): losca's laws fly only compiled; unset NUMBA_DISABLE_JIT\n"
+    assert (flown.returncode, flown.stderr) == (2, message)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "c").exists()
+
+
 def test_help_shows_units_choices_and_the_version(capsys):
     code, out, _ = _cli(capsys, "run", "--help")
     assert code == 0 and "[m/s]" in out and "ideal|camera-good|camera-poor" in out and "csv|parquet" in out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from importlib import import_module
 
 from .errors import LoscaError
@@ -35,9 +36,14 @@ def require(module: str, purpose: str, instead: str = ""):
     -------
     module
     """
+    alternative = f" ({instead})" if instead else ""
     try:
         return import_module(module)
     except ImportError:
         extra = EXTRAS[module]
-        alternative = f" ({instead})" if instead else ""
         raise LoscaError(f"{purpose}: the '{extra}' extra is not installed: pip install 'losca[{extra}]'{alternative}") from None
+    except ValueError:
+        backend = os.environ.get("MPLBACKEND")
+        if not module.startswith("matplotlib") or backend is None:
+            raise
+        raise LoscaError(f"{purpose}: matplotlib refuses MPLBACKEND={backend!r}; unset it (losca draws with Agg){alternative}") from None

@@ -21,7 +21,7 @@ from importlib.metadata import entry_points
 import numpy as np
 
 from ..core.dispatch import FIRST_ENGAGED, FULL_INFO, KERNEL_LAWS, LOS, MOST_THREATENING, SUM, KernelLaw
-from ..errors import PluginError, ScenarioError, check_flag, is_number
+from ..errors import LoscaError, PluginError, ScenarioError, check_flag, is_number
 from ..version import __version__
 
 __all__ = ["FULL_INFO", "LOS", "Law", "LawChoice", "Param", "law_names", "get_law", "make_law", "parse_law", "parse_laws", "register_law"]
@@ -312,6 +312,10 @@ def _load() -> None:
     """Register the built-in laws and those of every ``losca.laws`` entry point, once. A plugin that does
     not load or does not register raises every time, so that no command flies a registry without it."""
     global _LOADED, _PLUGIN_PROBLEMS
+    from numba.core import config
+
+    if config.DISABLE_JIT:
+        raise LoscaError("numba's compiler is off (NUMBA_DISABLE_JIT is set): losca's laws fly only compiled; unset NUMBA_DISABLE_JIT")
     if not _LOADED:
         _LOADED = True
         import importlib
