@@ -200,6 +200,59 @@ def test_more_workers_than_numba_may_start_says_where_the_limit_comes_from(tmp_p
     assert not out.exists()
 
 
+def _disk_full_after(size):
+    """A writer's replacement that writes ``size`` bytes of its file, then fails as a full disk does."""
+
+    def write(*args, **kwargs):
+        target = next(a for a in (*args, *kwargs.values()) if isinstance(a, (str, os.PathLike)))
+        Path(target).write_bytes(b"x" * size)
+        raise OSError(28, "No space left on device")
+
+    return write
+
+
+def test_a_write_that_fails_part_way_leaves_no_file_under_its_name(tmp_path):
+    from losca.jsonio import whole_file, write_json
+
+    path = tmp_path / "summary.json"
+    with pytest.raises(OSError) as failed, whole_file(path) as tmp:
+        assert tmp.parent == tmp_path and tmp.suffix == ".json" and tmp.name.startswith(".")
+        _disk_full_after(10)(tmp)
+    assert failed.value.errno == 28 and list(tmp_path.iterdir()) == []
+    assert write_json(path, {"a": 1}) == path and json.loads(path.read_text()) == {"a": 1} and list(tmp_path.iterdir()) == [path]
+
+
+def test_a_full_disk_is_one_line_and_takes_back_what_the_command_wrote(tmp_path, capsys, monkeypatch):
+    import pyarrow.parquet as pq
+
+    import losca.flight.sim as sim
+
+    monkeypatch.setattr(sim.np, "savetxt", _disk_full_after(100))
+    new, empty = tmp_path / "new", tmp_path / "empty"
+    empty.mkdir()
+    for out in (new, empty):
+        code, _, err = _cli(capsys, "run", "paper-scenario-1-v1", "--out", out)
+        assert (code, err) == (2, f"error: --out {out}: cannot write (No space left on device)\n")
+    assert not new.exists() and list(empty.iterdir()) == []
+    monkeypatch.undo()
+    written, write_table = [], pq.write_table
+
+    def second_fails(table, where, *args, **kwargs):
+        written.append(where)
+        if len(written) == 2:
+            _disk_full_after(100)(where)
+        return write_table(table, where, *args, **kwargs)
+
+    monkeypatch.setattr(pq, "write_table", second_fails)
+    spec = tmp_path / "small.toml"
+    spec.write_text(_toml({**CAMPAIGN, "id": "small-v1", "shard_size": 300}))
+    out = tmp_path / "c"
+    code, _, err = _cli(capsys, "campaign", spec, "--n", "700", "--out", out, "--no-figures")
+    hint = "; the shards written are kept: make room and pass --resume"
+    assert (code, err) == (2, f"error: --out {out}: cannot write (No space left on device){hint}\n")
+    assert sorted(p.name for p in out.iterdir()) == ["campaign.json", "shards"] and [p.name for p in (out / "shards").iterdir()] == ["shard-000000.parquet"]
+
+
 def test_run_refuses_a_used_folder_without_force_and_fails_on_violation(tmp_path, capsys):
     out = tmp_path / "o"
     assert _cli(capsys, "run", "paper-scenario-1-v1", "--obstacle-speed", "18", "--out", out, "--json")[0] == 0

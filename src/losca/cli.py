@@ -102,11 +102,37 @@ def _output_folder(out: Path, force: bool) -> Path:
 
 
 def _written(write, out: Path):
-    """Run ``write()``; a file-system failure (disk full, a race on the folder) is one line, not a traceback."""
+    """Run ``write()``; a file-system failure (a full disk, a race on the folder) is one line, not a
+    traceback, and takes back what ``write`` put into ``out``: the folder if ``write`` made it, otherwise
+    every entry that was not there before (a file replaced under ``--force`` stays replaced)."""
+    before = {entry.name for entry in out.iterdir()} if out.is_dir() else None
     try:
         return write()
     except OSError as exc:
-        raise LoscaError(f"--out {out}: cannot write ({exc.strerror or type(exc).__name__}: {exc.filename or ''})") from None
+        _take_back(out, before)
+        raise LoscaError(_cannot_write(out, exc)) from None
+
+
+def _take_back(out: Path, before: set[str] | None) -> None:
+    import shutil
+
+    if before is None:
+        shutil.rmtree(out, ignore_errors=True)
+        return
+    try:
+        entries = [entry for entry in out.iterdir() if entry.name not in before]
+    except OSError:
+        return
+    for entry in entries:
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+
+
+def _cannot_write(out: Path, exc: OSError) -> str:
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"--out {out}: cannot write {exc.filename} ({reason})" if exc.filename else f"--out {out}: cannot write ({reason})"
 
 
 @contextmanager
@@ -400,7 +426,11 @@ def campaign(
     folder = out or Path("losca-out") / f"campaign-{plan.spec.id}-{seed}"
     start = time.perf_counter()
     with _progress(plan.spec.id, plan.n, as_json) as advance:
-        result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, force=force, progress=lambda done, total: advance(done))
+        try:
+            result = run_campaign(plan, folder, workers=workers, dask=dask, resume=resume, force=force, progress=lambda done, total: advance(done))
+        except OSError as exc:
+            kept = "; the shards written are kept: make room and pass --resume" if (folder / "campaign.json").is_file() else ""
+            raise LoscaError(_cannot_write(folder, exc) + kept) from None
     from .report.campaign_report import write_report
 
     files = _written(lambda: write_report(result, figures), folder)
@@ -582,7 +612,7 @@ def compare(
     from .extras import require
     from .flight.laws import parse_laws
     from .flight.sensors import sensor_profile
-    from .jsonio import write_json
+    from .jsonio import write_json, write_text
     from .provenance import platform_record
 
     if figures:
@@ -599,9 +629,7 @@ def compare(
     def write():
         folder.mkdir(parents=True, exist_ok=True)
         written = [write_json(folder / "compare.json", {"spec": campaign_spec.id, "sensor": sensor_spec.name, "n": n, "seed": seed, "losca": __version__, "laws": data, "flown_on": platform_record()})]
-        table = folder / "compare.md"
-        table.write_text(text + "\n", encoding="utf-8")
-        written.append(table)
+        written.append(write_text(folder / "compare.md", text + "\n"))
         if figures:
             from .report.plots import compare_pareto
 

@@ -1,10 +1,12 @@
-"""JSON helpers shared by the CLI and the writers, and the check every output folder passes."""
+"""JSON helpers shared by the CLI and the writers, whole-file writes, and the check every output folder
+passes."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import LoscaError
@@ -36,6 +38,32 @@ def dumps(value) -> str:
     return json.dumps(json_ready(value), indent=2)
 
 
-def write_json(path: Path, value) -> Path:
-    path.write_text(dumps(value) + "\n", encoding="utf-8")
+@contextmanager
+def whole_file(path: Path):
+    """Yield a temporary path beside ``path`` to write the file to; it becomes ``path`` when the block
+    ends and is removed if the block raises, so that a write that fails part-way (a full disk) leaves no
+    truncated file under the final name. The temporary name is hidden and keeps the suffix, from which
+    writers such as matplotlib's ``savefig`` read the format; an error on it names ``path``."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        if exc.filename == str(tmp):
+            exc.filename = str(path)
+        raise
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text(path: Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` as a whole file (:func:`whole_file`); returns ``path``."""
+    with whole_file(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     return path
+
+
+def write_json(path: Path, value) -> Path:
+    """Write ``value`` as indented strict JSON (:func:`json_ready`) to ``path`` as a whole file; returns ``path``."""
+    return write_text(path, dumps(value) + "\n")

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import LoscaError, ParameterError, check_flag, check_integer, check_path
 from ..extras import require
 from ..flight.engine import THREADS_LIMIT, BatchSummary, available_threads, run_batch
-from ..jsonio import check_output_folder, write_json
+from ..jsonio import check_output_folder, whole_file, write_json
 from ..provenance import platform_line, platform_record
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
@@ -218,13 +218,12 @@ def write_shard(path: Path, columns: dict, fingerprint: str, index: int, platfor
     pq = require("pyarrow.parquet", "campaign shards")
     table = pa.table(columns).replace_schema_metadata(metadata)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
-    pq.write_table(table, tmp)
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
-    if path.is_dir():
-        shutil.rmtree(path)  # a folder where a shard belongs: replaced like any damaged shard
-    os.replace(tmp, path)
+    with whole_file(path) as tmp:
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        if path.is_dir():
+            shutil.rmtree(path)  # a folder where a shard belongs: replaced like any damaged shard
 
 
 def read_shard(path: Path, fingerprint: str, index: int, count: int) -> dict | None:
@@ -462,10 +461,7 @@ def _start_folder(plan: CampaignPlan, out: Path, force: bool) -> None:
         for name in CAMPAIGN_FILES:
             (out / name).unlink(missing_ok=True)
         shutil.rmtree(out / "shards", ignore_errors=True)
-    manifest_path = out / "campaign.json"
-    tmp = manifest_path.with_suffix(".json.tmp")
-    write_json(tmp, {"fingerprint": plan.fingerprint, "losca": __version__, "manifest": plan.manifest()})
-    os.replace(tmp, manifest_path)
+    write_json(out / "campaign.json", {"fingerprint": plan.fingerprint, "losca": __version__, "manifest": plan.manifest()})
 
 
 @contextmanager

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..core.engine import OBSTACLE, RECORD_COLUMNS, SUMMARY
 from ..extras import require
-from ..jsonio import write_json
+from ..jsonio import whole_file, write_json
 from .engine import Batch, fly
 from .laws import LawChoice
 from .lowering import as_scenario, lower_scenario
@@ -103,11 +103,13 @@ class SimulationResult:
             pq = require("pyarrow.parquet", "Parquet time series")
 
             series = out_dir / "timeseries.parquet"
-            pq.write_table(pa.table(self.data), series)
+            with whole_file(series) as tmp:
+                pq.write_table(pa.table(self.data), tmp)
         else:
             series = out_dir / "timeseries.csv"
             table = np.column_stack([self.data[c] for c in RECORD_COLUMNS])
-            np.savetxt(series, table, delimiter=",", header=",".join(RECORD_COLUMNS), comments="", fmt="%.17g")
+            with whole_file(series) as tmp:
+                np.savetxt(tmp, table, delimiter=",", header=",".join(RECORD_COLUMNS), comments="", fmt="%.17g")
         return [series, write_json(out_dir / "summary.json", self.summary())]
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..extras import require
-from ..jsonio import write_json
+from ..jsonio import whole_file, write_json
 from ..seeds import generator
 from ..version import __version__
 from .model import EncounterModel
@@ -24,18 +24,19 @@ def write_tracks(model: EncounterModel, n: int, seed: int, duration: int, out: P
     pq = require("pyarrow.parquet", "track tables")
     out.mkdir(parents=True, exist_ok=True)
     writer = None
-    try:
-        for j, first in enumerate(range(0, n, CHUNK)):
-            count = min(CHUNK, n - first)
-            table = pa.table(sample_tracks(model, count, duration, generator(seed, j), conditioning=conditioning).columns(first))
-            if writer is None:
-                writer = pq.ParquetWriter(out / "tracks.parquet", table.schema)
-            writer.write_table(table)
-            if progress:
-                progress(first + count)
-    finally:
-        if writer is not None:
-            writer.close()
+    with whole_file(out / "tracks.parquet") as tmp:
+        try:
+            for j, first in enumerate(range(0, n, CHUNK)):
+                count = min(CHUNK, n - first)
+                table = pa.table(sample_tracks(model, count, duration, generator(seed, j), conditioning=conditioning).columns(first))
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, table.schema)
+                writer.write_table(table)
+                if progress:
+                    progress(first + count)
+        finally:
+            if writer is not None:
+                writer.close()
     meta = {
         "losca": __version__, "model": model.name, "model_sha256": model.sha256, "n": n, "seed": seed, "duration": duration,
         "conditioning": conditioning, "chunk": CHUNK,

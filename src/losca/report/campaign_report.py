@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..errors import check_flag
 from ..evaluation.campaign import CampaignResult, report_markdown
+from ..jsonio import write_text
 
 
 def write_report(result: CampaignResult, figures: bool = True) -> list[Path]:
@@ -25,8 +26,7 @@ def write_report(result: CampaignResult, figures: bool = True) -> list[Path]:
     """
     figures = check_flag("figures", figures)
     out = result.out
-    tables = out / "tables.md"
-    tables.write_text(report_markdown(result.summary) + "\n", encoding="utf-8")
+    tables = write_text(out / "tables.md", report_markdown(result.summary) + "\n")
     if not figures:
         return [out / "summary.json", tables]
     from . import plots

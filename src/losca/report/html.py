@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..errors import LoscaError
 from ..extras import require
+from ..jsonio import write_text
 from ..provenance import platform_line
 from ..version import __version__
 
@@ -227,5 +228,5 @@ def write_report(folder: Path, target: Path) -> str:
         f'<script type="text/javascript">{get_plotlyjs()}</script></head><body><h1>{html.escape(title)}</h1>'
         f"{body}<h2>Figures</h2>{plots}<h2>Run and versions</h2>{meta}</body></html>"
     )
-    target.write_text(page, encoding="utf-8")
+    write_text(target, page)
     return kind

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..extras import require
 from ..flight.sim import SimulationResult
+from ..jsonio import whole_file
 
 require("matplotlib", "figures").use("Agg")
 plt = require("matplotlib.pyplot", "figures")
@@ -72,8 +73,11 @@ def _save(fig, path: Path, *, right: float = MARGINS["right"], wspace: float = 0
         left=MARGINS["left"] / width, right=1.0 - right / width, bottom=MARGINS["bottom"] / height, top=1.0 - top / height,
         wspace=wspace, hspace=hspace,
     )  # fmt: skip
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with whole_file(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 

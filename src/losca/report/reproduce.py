@@ -14,7 +14,7 @@ import numpy as np
 from .. import defaults as D
 from ..errors import check_number
 from ..flight.sim import SimulationResult, simulate
-from ..jsonio import write_json
+from ..jsonio import write_json, write_text
 from ..provenance import platform_record
 from ..scenarios import load_scenario
 from ..scenarios.schema import Scenario
@@ -306,7 +306,6 @@ def reproduce(out_dir: Path, *, horizon_cap: float | None = None, progress=None)
     result = Reproduction(s1, s2, cert, claims, files)
     summary_path = write_json(out_dir / "summary.json", result.summary())
     files.append(write_json(out_dir / "series.json", _series([*s1, s2])))
-    claims_path = out_dir / "claims.md"
-    claims_path.write_text(claims_markdown(claims, scenario1, scenario2) + "\n", encoding="utf-8")
+    claims_path = write_text(out_dir / "claims.md", claims_markdown(claims, scenario1, scenario2) + "\n")
     files += [summary_path, claims_path]
     return result
