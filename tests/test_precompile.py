@@ -84,6 +84,16 @@ def test_a_fresh_cache_starts_as_a_copy_of_the_shipped_kernels(tmp_path, monkeyp
     assert bare.is_dir() and not any(bare.iterdir())
 
 
+def test_the_cache_folder_follows_an_absolute_xdg_cache_home_only(tmp_path, monkeypatch):
+    digest = core.source_digest()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert core.cache_folder() == tmp_path / "losca" / "numba" / digest
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    for ignored in ("relative/cache", ""):
+        monkeypatch.setenv("XDG_CACHE_HOME", ignored)
+        assert core.cache_folder() == tmp_path / "home" / ".cache" / "losca" / "numba" / digest
+
+
 def test_an_unknown_target_is_one_line_and_compiles_nothing(capsys):
     assert main(["everything"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

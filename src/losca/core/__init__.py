@@ -36,8 +36,12 @@ def source_digest() -> str:
 
 
 def cache_folder() -> Path:
-    """The versioned cache folder (under ``XDG_CACHE_HOME``, default ``~/.cache``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    """The versioned cache folder (under ``XDG_CACHE_HOME``, default ``~/.cache``; a relative
+    ``XDG_CACHE_HOME`` is ignored, as the XDG base directory specification asks, where it would put a
+    cache into every working folder)."""
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    if not os.path.isabs(base):
+        base = os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "losca" / "numba" / source_digest()
 
 
