@@ -174,6 +174,13 @@ def test_out_that_is_a_file_or_under_a_file(tmp_path, capsys):
             _answered(code, err)
             assert code == 2 and "is a file, not a folder" in err
     assert file.read_text() == "x"
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    for out in (tmp_path / "dangling", tmp_path / "dangling" / "below", tmp_path / "loop"):
+        code, _, err = _cli(capsys, "run", "paper-scenario-1-v1", "--out", out)
+        _answered(code, err)
+        assert code == 2 and "which leads to no folder; choose another --out" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling", "loop", "taken"]
 
 
 @pytest.mark.parametrize("value", ["0", "-2", "abc", "", "2.5"])

@@ -13,11 +13,14 @@ from .errors import LoscaError
 
 
 def check_output_folder(out: Path) -> None:
-    """Refuse ``out`` before anything is written: it must not be a file nor lie under one, and the folder
-    (or its nearest existing parent) must be writable."""
+    """Refuse ``out`` before anything is written: it must not be a file nor lie under one, nor be or lie
+    under a symbolic link that leads nowhere, and the folder (or its nearest existing parent) must be
+    writable."""
     for parent in (out, *out.parents):
         if parent.exists() and not parent.is_dir():
             raise LoscaError(f"--out {out}: {parent} is a file, not a folder; choose another --out")
+        if parent.is_symlink() and not parent.exists():
+            raise LoscaError(f"--out {out}: {parent} is a symbolic link to {os.readlink(parent)}, which leads to no folder; choose another --out")
     existing = next(p for p in (out, *out.parents) if p.exists())
     if not os.access(existing, os.W_OK | os.X_OK):
         raise LoscaError(f"--out {out}: {existing} is not writable")
