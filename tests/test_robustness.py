@@ -280,6 +280,11 @@ def test_campaign_manifest_and_shard_damage(tmp_path, capsys):
         code, _, err = _cli(capsys, *args, "--resume")
         _answered(code, err)
         assert code == 2 and "campaign.json" in err
+    (out / "campaign.json").unlink()
+    (out / "campaign.json").symlink_to("/dev/zero")  # read whole, it would never end
+    code, _, err = _cli(capsys, *args, "--resume")
+    assert (code, err) == (2, f"error: {out / 'campaign.json'} is not a file; remove it, pass --force, or choose another --out\n")
+    (out / "campaign.json").unlink()
     (out / "campaign.json").write_bytes(manifest)
     shard = out / "shards" / "shard-000000.parquet"
     reference = json.loads((out / "summary.json").read_text())
@@ -295,6 +300,14 @@ def test_campaign_manifest_and_shard_damage(tmp_path, capsys):
     shard.mkdir()
     code, _, err = _cli(capsys, *args, "--resume")
     _answered(code, err)
+
+
+def test_an_input_that_is_not_a_file_is_refused_unread(tmp_path, capsys):
+    """A device such as /dev/zero would be read without end, a FIFO would wait for a writer."""
+    os.mkfifo(tmp_path / "fifo.daa")
+    for scenario in ("/dev/zero", tmp_path / "fifo.daa", tmp_path):
+        code, _, err = _cli(capsys, "wellclear", scenario, "--config", "DO_365B_no_SUM")
+        assert (code, err) == (2, f"error: scenario {str(scenario)!r} is neither bundled (H1, H1_SUM) nor a file\n")
 
 
 def test_a_second_writer_is_locked_out(tmp_path, capsys):

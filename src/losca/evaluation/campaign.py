@@ -412,6 +412,8 @@ class CampaignResult:
 
 
 def _read_manifest(manifest_path: Path) -> dict:
+    if not manifest_path.is_file():  # a device such as /dev/zero would be read without end
+        raise LoscaError(f"{manifest_path} is not a file; remove it, pass --force, or choose another --out")
     try:
         found = json.loads(manifest_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:

@@ -176,6 +176,8 @@ def load_scenario(path: str | Path) -> tuple[list[Step], dict]:
 
         return parse_scenario(resources.files("losca.wellclear").joinpath("data", BUILTIN[path]).read_text(encoding="utf-8"), BUILTIN[path])
     path = Path(check_path("scenario", path, WellClearError))
+    if not path.is_file():  # a device such as /dev/zero would be read without end, a FIFO wait for a writer
+        raise WellClearError(f"scenario {str(path)!r} is neither bundled ({', '.join(BUILTIN)}) nor a file")
     try:
         text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
