@@ -316,9 +316,14 @@ def test_a_second_writer_is_locked_out(tmp_path, capsys):
     (out / ".lock").write_text(str(os.getppid()))  # a live process holds the folder
     code, _, err = _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--out", out, "--force")
     assert code == 2 and f"another losca process (pid {os.getppid()}) is writing to" in err
-    (out / ".lock").write_text("999999999")  # a dead one: taken over
-    assert _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--out", out, "--force", "--json")[0] == 0
-    assert not (out / ".lock").exists()
+    for lock in ("999999999", "/dev/zero"):  # a dead process's, and a device that would be read without end: taken over
+        (out / ".lock").unlink(missing_ok=True)
+        if lock.startswith("/"):
+            (out / ".lock").symlink_to(lock)
+        else:
+            (out / ".lock").write_text(lock)
+        assert _cli(capsys, "campaign", "straight-line-v1", "--n", "20", "--out", out, "--force", "--json")[0] == 0
+        assert not (out / ".lock").is_symlink() and not (out / ".lock").exists()
 
 
 def test_dask_addresses_are_answered_before_anything_is_written(tmp_path, capsys, monkeypatch):

@@ -476,7 +476,7 @@ def folder_lock(out: Path):
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         except FileExistsError:
             try:
-                pid = int(lock.read_text().strip() or "0")
+                pid = int(lock.read_text().strip() or "0") if lock.is_file() else 0  # not a device read without end
             except (OSError, ValueError):
                 pid = 0
             if pid > 0 and _alive(pid):
