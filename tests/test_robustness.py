@@ -465,7 +465,10 @@ def _api_calls():
 
     spec, scenario = load_campaign_spec("straight-line-v1"), load_scenario("paper-scenario-1-v1")
     paper, fwse = make_law("paper"), load_model("fwse")
+    flown = simulate(scenario, obstacle_speed=18.0)
     for bad in NASTY:
+        yield "out_dir", lambda: flown.write(bad)
+        yield "fmt", lambda: flown.write("written", bad)
         yield "scenario", lambda: load_scenario(bad)
         yield "spec", lambda: load_campaign_spec(bad)
         yield "law", lambda: simulate(scenario, law=bad)
@@ -530,7 +533,7 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path
             refused += 1
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
-    assert refused >= 530
+    assert refused >= 555
 
 
 def test_a_file_with_a_byte_order_mark_reads_as_without(tmp_path):

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..core.engine import OBSTACLE, RECORD_COLUMNS, SUMMARY
+from ..errors import ParameterError, check_path
 from ..extras import require
 from ..jsonio import whole_file, write_json
 from .engine import Batch, fly
@@ -37,6 +39,10 @@ def avoidance_intervals(t: np.ndarray, switch: np.ndarray) -> list[tuple[float, 
     edges = np.flatnonzero(np.diff(np.concatenate(([False], on, [False])).astype(np.int8)))
     starts, ends = edges[::2], edges[1::2]
     return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]
+
+
+SERIES_FORMATS = ("csv", "parquet")
+"""The formats :meth:`SimulationResult.write` writes a time series in."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,8 +101,25 @@ class SimulationResult:
             **({"min_distance_each": self.min_distance_each} if len(self.min_distance_each) > 1 else {}),
         }
 
-    def write(self, out_dir: Path, fmt: str = "csv") -> list[Path]:
-        """Write ``timeseries.csv`` (or ``.parquet``) and ``summary.json`` into ``out_dir``."""
+    def write(self, out_dir: str | os.PathLike, fmt: str = "csv") -> list[Path]:
+        """Write the time series and :meth:`summary` into ``out_dir``.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            The folder, made where it does not exist.
+        fmt : {"csv", "parquet"}
+            The time series' format: ``timeseries.csv`` (every value to 17 significant digits) or
+            ``timeseries.parquet`` (the ``parquet`` extra).
+
+        Returns
+        -------
+        list of Path
+            The time series, then ``summary.json``.
+        """
+        out_dir = Path(check_path("out_dir", out_dir))
+        if fmt not in SERIES_FORMATS:
+            raise ParameterError(f"fmt must be one of {', '.join(SERIES_FORMATS)} (got {fmt!r})")
         out_dir.mkdir(parents=True, exist_ok=True)
         if fmt == "parquet":
             pa = require("pyarrow", "Parquet time series")
