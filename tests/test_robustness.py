@@ -469,6 +469,7 @@ def _api_calls():
     for bad in NASTY:
         yield "out_dir", lambda: flown.write(bad)
         yield "fmt", lambda: flown.write("written", bad)
+        yield "law", lambda: lower_scenario(scenario).with_law(bad)
         yield "scenario", lambda: load_scenario(bad)
         yield "spec", lambda: load_campaign_spec(bad)
         yield "law", lambda: simulate(scenario, law=bad)
@@ -533,7 +534,7 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path
             refused += 1
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
-    assert refused >= 555
+    assert refused >= 568
 
 
 def test_a_file_with_a_byte_order_mark_reads_as_without(tmp_path):

@@ -21,7 +21,7 @@ from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COL
 from ..core.sensors import SENSOR
 from ..core.switching import NEVER, SWITCH
 from ..errors import LoscaError, ParameterError, check_flag, check_integer
-from .laws import Law, LawChoice, contract_problem
+from .laws import Law, LawChoice, as_law_choice, contract_problem
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
 
@@ -118,8 +118,10 @@ class Batch:
         arrays = {name: getattr(self, name)[which] for name in _ROW_FIELDS if getattr(self, name) is not None}
         return replace(self, **arrays)
 
-    def with_law(self, law: LawChoice) -> Batch:
-        """The same encounters flown with ``law`` (its parameters in every row)."""
+    def with_law(self, law: LawChoice | str) -> Batch:
+        """The same encounters flown with ``law`` (a :class:`LawChoice` or its text, ``"biased:beta=0.5"``;
+        its parameters in every row)."""
+        law = as_law_choice(law, ParameterError)
         return replace(self, law=law, params=np.tile(law.row(), (len(self), 1)))
 
     @property

@@ -468,6 +468,16 @@ def parse_law(text: str) -> LawChoice:
     return make_law(name.strip(), **params)
 
 
+def as_law_choice(law, error: type[LoscaError] = ScenarioError) -> LawChoice:
+    """``law`` if it is a :class:`LawChoice`, parsed (:func:`parse_law`) if it is its text; otherwise
+    ``error`` naming the argument."""
+    if isinstance(law, str):
+        return parse_law(law)
+    if not isinstance(law, LawChoice):
+        raise error(f"law must be a name like 'biased:beta=0.5' or a LawChoice (make_law) (got {type(law).__name__} {law!r})")
+    return law
+
+
 def parse_laws(text: str) -> list[LawChoice]:
     """Several laws from their text form.
 

@@ -20,7 +20,7 @@ from ..core.sensors import SENSOR
 from ..errors import ScenarioError, check_flag, check_number
 from ..spec import MAX_SPEED
 from .engine import Batch, fly
-from .laws import LawChoice, make_law
+from .laws import LawChoice, as_law_choice, make_law
 from .sensors import SensorSpec, sensor_profile, sensor_rows
 
 __all__ = ["Guidance", "guidance_rows", "lower_scenario", "nominal_path", "obstacle_rows", "run_rows", "uav_rows"]
@@ -294,12 +294,8 @@ def lower_scenario(
         obstacle_speed = check_number("obstacle_speed", obstacle_speed, 0.0, MAX_SPEED, "m/s", ScenarioError)
         if obstacle.kind not in ("straight", "turn-schedule"):
             raise ScenarioError(f"obstacle_speed applies to 'straight' and 'turn-schedule' obstacles (scenario has {obstacle.kind!r})")
-    if isinstance(law, str):
-        from .laws import parse_law
-
-        law = parse_law(law)
-    elif law is not None and not isinstance(law, LawChoice):
-        raise ScenarioError(f"law must be a name like 'biased:beta=0.5' or a LawChoice (make_law) (got {type(law).__name__} {law!r})")
+    if law is not None:
+        law = as_law_choice(law)
     uav, state, path = uav_rows(scenario.uav, 1)
     run = run_rows(scenario.simulation.control_rate, path, 1)
     switch, acquire, release = _scenario_switch(scenario.avoidance)
