@@ -229,7 +229,7 @@ def test_a_write_that_fails_part_way_leaves_no_file_under_its_name(tmp_path):
     assert write_json(path, {"a": 1}) == path and json.loads(path.read_text()) == {"a": 1} and list(tmp_path.iterdir()) == [path]
 
 
-def test_a_full_disk_is_one_line_and_takes_back_what_the_command_wrote(tmp_path, capsys, monkeypatch):
+def test_a_full_disk_or_an_interrupt_takes_back_what_the_command_wrote(tmp_path, capsys, monkeypatch):
     import pyarrow.parquet as pq
 
     import losca.flight.sim as sim
@@ -241,6 +241,13 @@ def test_a_full_disk_is_one_line_and_takes_back_what_the_command_wrote(tmp_path,
         code, _, err = _cli(capsys, "run", "paper-scenario-1-v1", "--out", out)
         assert (code, err) == (2, f"error: --out {out}: cannot write (No space left on device)\n")
     assert not new.exists() and list(empty.iterdir()) == []
+
+    def interrupted(target, *args, **kwargs):
+        Path(target).write_bytes(b"x" * 100)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sim.np, "savetxt", interrupted)  # Ctrl-C takes back the same way
+    assert _cli(capsys, "run", "paper-scenario-1-v1", "--out", new)[0] == 130 and not new.exists()
     monkeypatch.undo()
     written, write_table = [], pq.write_table
 

@@ -103,14 +103,18 @@ def _output_folder(out: Path, force: bool) -> Path:
 
 def _written(write, out: Path):
     """Run ``write()``; a file-system failure (a full disk, a race on the folder) is one line, not a
-    traceback, and takes back what ``write`` put into ``out``: the folder if ``write`` made it, otherwise
-    every entry that was not there before (a file replaced under ``--force`` stays replaced)."""
+    traceback. Either, or an interrupt (Ctrl-C), takes back what ``write`` put into ``out``: the folder if
+    ``write`` made it, otherwise every entry that was not there before (a file replaced under ``--force``
+    stays replaced)."""
     before = {entry.name for entry in out.iterdir()} if out.is_dir() else None
     try:
         return write()
     except OSError as exc:
         _take_back(out, before)
         raise LoscaError(_cannot_write(out, exc)) from None
+    except KeyboardInterrupt:
+        _take_back(out, before)
+        raise
 
 
 def _take_back(out: Path, before: set[str] | None) -> None:
