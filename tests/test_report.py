@@ -71,6 +71,9 @@ def test_a_damaged_output_is_one_line_and_writes_nothing(tmp_path, capsys, folde
 def test_report_refuses_a_folder_it_cannot_read(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     assert "holds no output of losca reproduce, campaign or compare" in capsys.readouterr().err
+    (tmp_path / "summary.json").write_text("{}")  # a `losca run` folder: its summary.json alone is no report's
+    assert main(["report", str(tmp_path)]) == 2
+    assert "(summary.json with claims.md, campaign.json with summary.json, or compare.json)" in capsys.readouterr().err
     assert main(["report", str(tmp_path / "missing")]) == 2
 
 

@@ -36,7 +36,10 @@ def _kind(folder: Path) -> str:
         return "campaign"
     if (folder / "summary.json").is_file() and (folder / "claims.md").is_file():
         return "reproduce"
-    raise LoscaError(f"{folder} holds no output of losca reproduce, campaign or compare (no summary.json or compare.json); give such a folder")
+    raise LoscaError(
+        f"{folder} holds no output of losca reproduce, campaign or compare (summary.json with claims.md, campaign.json with "
+        "summary.json, or compare.json); give such a folder"
+    )
 
 
 def _number(value, digits: int = 4) -> str:
