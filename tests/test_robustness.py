@@ -247,7 +247,7 @@ def test_a_full_disk_or_an_interrupt_takes_back_what_the_command_wrote(tmp_path,
         raise KeyboardInterrupt
 
     monkeypatch.setattr(sim.np, "savetxt", interrupted)  # Ctrl-C takes back the same way
-    assert _cli(capsys, "run", "paper-scenario-1-v1", "--out", new)[0] == 130 and not new.exists()
+    assert _cli(capsys, "run", "paper-scenario-1-v1", "--out", new) == (130, "", "error: interrupted\n") and not new.exists()
     monkeypatch.undo()
     written, write_table = [], pq.write_table
 
@@ -265,6 +265,14 @@ def test_a_full_disk_or_an_interrupt_takes_back_what_the_command_wrote(tmp_path,
     hint = "; the shards written are kept: make room and pass --resume"
     assert (code, err) == (2, f"error: --out {out}: cannot write (No space left on device){hint}\n")
     assert sorted(p.name for p in out.iterdir()) == ["campaign.json", "shards"] and [p.name for p in (out / "shards").iterdir()] == ["shard-000000.parquet"]
+
+    def interrupted_table(table, where, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", interrupted_table)
+    code, _, err = _cli(capsys, "campaign", spec, "--n", "700", "--out", out, "--no-figures", "--resume")
+    assert (code, err) == (130, "error: interrupted; the shards written are kept: pass --resume to go on\n")
+    assert [p.name for p in (out / "shards").iterdir()] == ["shard-000000.parquet"]
 
 
 def test_run_refuses_a_used_folder_without_force_and_fails_on_violation(tmp_path, capsys):

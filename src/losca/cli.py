@@ -435,6 +435,8 @@ def campaign(
         except OSError as exc:
             kept = "; the shards written are kept: make room and pass --resume" if (folder / "campaign.json").is_file() else ""
             raise LoscaError(_cannot_write(folder, exc) + kept) from None
+        except KeyboardInterrupt:
+            raise _Interrupted("the shards written are kept: pass --resume to go on" if (folder / "campaign.json").is_file() else "") from None
     from .report.campaign_report import write_report
 
     files = _written(lambda: write_report(result, figures), folder)
@@ -943,6 +945,14 @@ def _range_text(low: float | None, high: float | None) -> str:
     return f">= {low:g}" if low is not None else f"<= {high:g}"
 
 
+INTERRUPTED = 130
+"""The exit code after Ctrl-C (128 + SIGINT, as a shell gives)."""
+
+
+class _Interrupted(Exception):
+    """Ctrl-C, with what the command kept (its message)."""
+
+
 def _thread_count_problem() -> str | None:
     """What is wrong with ``NUMBA_NUM_THREADS``, which numba reads as it is imported: below 1 its import
     raises, and a value that is not a whole number it replaces by every core, with a warning."""
@@ -969,7 +979,7 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code: 0, 1 (``--fail-on-violation``), or 2 (refused input).
+        The exit code: 0, 1 (``--fail-on-violation``), 2 (refused input) or 130 (interrupted: Ctrl-C).
     """
     args = sys.argv[1:] if argv is None else list(argv)
     problem = _thread_count_problem()
@@ -980,9 +990,12 @@ def main(argv: list[str] | None = None) -> int:
         code = app(args=args or ["--help"], prog_name="losca", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
+    except _Interrupted as exc:
+        typer.echo(f"error: interrupted; {exc}" if str(exc) else "error: interrupted", err=True)
+        return INTERRUPTED
     except typer.Abort:
         typer.echo("error: interrupted", err=True)
-        return 130
+        return INTERRUPTED
     except typer.exceptions.TyperException as exc:
         typer.echo(f"error: {_usage_message(exc, args)}", err=True)
         return 2
@@ -992,6 +1005,8 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         typer.echo(f"error: {exc.filename or 'output'}: {exc.strerror or type(exc).__name__}", err=True)
         return 2
+    if code == INTERRUPTED:  # typer's answer to Ctrl-C in a command
+        typer.echo("error: interrupted", err=True)
     return code if isinstance(code, int) else 0
 
 
