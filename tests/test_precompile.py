@@ -41,6 +41,9 @@ from losca.flight import engine
 spec = load_campaign_spec("straight-line-v1")
 engine.fly(lower(spec, draw_encounters(spec, np.random.default_rng(0), 0, 2), avoidance=True))
 first_kernels = [law for law, _ in engine._ENTRY_POINTS]
+from losca.evaluation.campaign import plan_campaign, run_campaign
+
+run_campaign(plan_campaign(spec, 50, 1), "campaign", workers=1)  # its summary reads the shards back (read-only arrays)
 from losca.precompile import TARGETS
 for flight in TARGETS.values():
     flight()

@@ -162,8 +162,15 @@ others (uniformly, for the sum of weights): the same resampling of N encounters,
 
 def weighted_sum(weights: np.ndarray, values: np.ndarray) -> float:
     """sum of weights[i] * values[i], in :func:`~losca.core.bootstrap.ordered_dot`'s order (not BLAS's)."""
-    w, v = np.ascontiguousarray(weights, dtype=float), np.ascontiguousarray(values, dtype=float)
+    w, v = _writable(weights), _writable(values)
     return float(ordered_dot(w, v, 0, w.size))
+
+
+def _writable(values) -> np.ndarray:
+    """``values`` as a contiguous, writable float64 array: numba compiles a function once more for read-only
+    arrays (a shard's columns read back from Parquet are), where the install compiled the writable one."""
+    array = np.ascontiguousarray(values, dtype=float)
+    return array if array.flags.writeable else array.copy()
 
 
 def _replicates(rng: np.random.Generator, n: int, k: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
