@@ -698,7 +698,11 @@ def report_markdown(summary: dict) -> str:
         "",
     ]
     if s.get("weighted"):
-        lines += ["NMAC and LoWC counts are importance-weighted sums; probabilities are weighted means.", ""]
+        lines += [
+            "NMAC and LoWC counts are importance-weighted sums; probabilities and the means of time in avoidance, deviation "
+            "and extra path are weighted means (the maximum deviation is over every encounter drawn).",
+            "",
+        ]
     for key, title, unit in (("by_obstacle_speed", "obstacle speed", "m/s"), ("by_detection_range", "detection range", "m")):
         lines += [
             f"## By {title}",

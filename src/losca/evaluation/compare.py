@@ -148,6 +148,10 @@ def compare_markdown(spec: CampaignSpec, sensor_name: str, n: int, seed: int, re
         )
     if results and well_clear:
         ess = results[0].summary["effective_sample_size"]
-        lines += ["", f"Importance-weighted encounters: effective sample size {ess:.0f} of {n}."]
+        lines += [
+            "",
+            f"Importance-weighted encounters: effective sample size {ess:.0f} of {n}. Induced counts are weighted sums, "
+            "risk ratios ratios of weighted sums, and the means (time, deviation, extra path) weighted means.",
+        ]
     lines += ["", f"Flown on: {platform_line(platform_record())}."]
     return "\n".join(lines)
