@@ -469,6 +469,7 @@ def _api_calls():
     from losca.evaluation.hindsight import hindsight_bound
     from losca.evaluation.tuning import tune
     from losca.mitll import load_model, sample_tracks
+    from losca.mitll.sampling import write_tracks
     from losca.mitll.tracks import sample_initial
     from losca.report.reproduce import reproduce
     from losca.seeds import generator
@@ -485,6 +486,7 @@ def _api_calls():
         yield "out_dir", lambda: flown.write(bad)
         yield "fmt", lambda: flown.write("written", bad)
         yield "law", lambda: lower_scenario(scenario).with_law(bad)
+        yield "n", lambda: write_tracks(fwse, bad, 1, 10, Path("tracks"))
         yield "scenario", lambda: load_scenario(bad)
         yield "spec", lambda: load_campaign_spec(bad)
         yield "law", lambda: simulate(scenario, law=bad)
@@ -549,7 +551,7 @@ def test_the_python_api_answers_wrong_arguments_with_the_argument_named(tmp_path
             refused += 1
             assert name in str(exc) or "unknown" in str(exc), (name, str(exc))
             assert "\n" not in str(exc)
-    assert refused >= 568
+    assert refused >= 581
 
 
 def test_a_file_with_a_byte_order_mark_reads_as_without(tmp_path):

@@ -54,7 +54,7 @@ def whole_file(path: Path):
         os.replace(tmp, path)
     except OSError as exc:
         if exc.filename == str(tmp):
-            exc.filename = str(path)
+            exc.filename, exc.filename2 = str(path), None
         raise
     finally:
         tmp.unlink(missing_ok=True)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import check_integer
 from ..extras import require
 from ..jsonio import whole_file, write_json
 from ..seeds import generator
@@ -19,7 +20,8 @@ CHUNK = 10_000
 
 
 def write_tracks(model: EncounterModel, n: int, seed: int, duration: int, out: Path, conditioning: str = "markov", progress=None) -> dict:
-    """Sample ``n`` tracks and write them into ``out``; returns the contents of ``tracks.json``."""
+    """Sample ``n`` tracks (at least one) and write them into ``out``; returns the contents of ``tracks.json``."""
+    n = check_integer("n", n, 1)
     pa = require("pyarrow", "track tables")
     pq = require("pyarrow.parquet", "track tables")
     out.mkdir(parents=True, exist_ok=True)
