@@ -22,6 +22,9 @@ def test_a_spec_tuned_on_is_not_reported_as_held_out(tmp_path):
     for held_out in (["straight-line-v1"], ["crossing-v1", str(copy)]):
         with pytest.raises(LoscaError, match=r"^--held-out (straight-line|manoeuvring)-v1 is also a --design spec"):
             tune("biased", {"beta": (0.2, 1.0)}, ["straight-line-v1", "manoeuvring-v1"], held_out, 10, 2, 0)
+    for design, held_out, flag in ((["straight-line-v1", str(copy), "manoeuvring-v1"], [], "--design"), (["straight-line-v1"], [str(copy), "manoeuvring-v1"], "--held-out")):
+        with pytest.raises(LoscaError, match=rf"^{flag} manoeuvring-v1 is given twice: each spec counts once; name it once$"):
+            tune("biased", {"beta": (0.2, 1.0)}, design, held_out, 10, 2, 0)  # it had flown twice and counted once
 
 
 @pytest.mark.parametrize(

@@ -168,6 +168,11 @@ def tune(
         raise ParameterError(f"name at least one --design spec (for example {DESIGN_SPECS[0]})")
     design_specs = [load_campaign_spec(spec_id) for spec_id in design]
     held_out_specs = [load_campaign_spec(spec_id) for spec_id in held_out]
+    for flag, specs in (("--design", design_specs), ("--held-out", held_out_specs)):
+        ids = [spec.id for spec in specs]
+        twice = next((spec_id for spec_id in ids if ids.count(spec_id) > 1), None)
+        if twice is not None:
+            raise ParameterError(f"{flag} {twice} is given twice: each spec counts once; name it once")
     tuned_on = {spec.id for spec in design_specs}
     reused = [spec.id for spec in held_out_specs if spec.id in tuned_on]
     if reused:
