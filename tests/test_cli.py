@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -31,6 +32,22 @@ def test_the_command_line_in_process_answers_as_a_new_process(tmp_path, args):
     written = sorted(p.relative_to(inside) for p in inside.rglob("*") if p.is_file())
     assert written == sorted(p.relative_to(outside) for p in outside.rglob("*") if p.is_file())
     assert all((inside / name).read_bytes() == (outside / name).read_bytes() for name in written)
+
+
+def test_an_ascii_console_gets_escapes_and_whole_cells(tmp_path):
+    """Standard output in ASCII (an old terminal, ``PYTHONIOENCODING=ascii``): a character it lacks is
+    written as a backslash escape. ``losca laws`` and ``reproduce`` had ended in a UnicodeEncodeError
+    on the ellipsis with which rich cut a cell too wide for the 80 columns of a console that is not a
+    terminal, and ``run`` on the name of its folder (the files written, the traceback printed). A cell
+    now folds onto further lines instead, in any encoding."""
+    env = {**os.environ, "PYTHONIOENCODING": "ascii"}
+    for args in (["laws"], ["run", "paper-scenario-1-v1", "--out", "r\u00e9sum\u00e9"]):
+        proc = subprocess.run([sys.executable, "-m", "losca", *args], capture_output=True, text=True, env=env, cwd=tmp_path)
+        assert (proc.returncode, proc.stderr) == (0, "")
+        assert "\\u2026" not in proc.stdout
+    assert proc.stdout.endswith("wrote r\\xe9sum\\xe9/timeseries.csv, r\\xe9sum\\xe9/summary.json\n")
+    listed = losca_cli("laws")
+    assert listed.returncode == 0 and "\u2026" not in listed.stdout and "near-constant" in listed.stdout
 
 
 def test_run_writes_csv_and_summary(tmp_path):

@@ -4,6 +4,7 @@ written when a command refuses its input."""
 from __future__ import annotations
 
 import gc
+import io
 import math
 import os
 import sys
@@ -81,13 +82,21 @@ def _print_json(obj) -> None:
     typer.echo(dumps(obj))
 
 
+def _print_table(table: Table) -> None:
+    """Print a table whole: a cell too wide for the console (80 columns where the output is not a
+    terminal) folds onto further lines, where rich would cut it short with an ellipsis."""
+    for column in table.columns:
+        column.overflow = "fold"
+    console.print(table)
+
+
 def _print_mapping(title: str, mapping: dict, skip: tuple[str, ...] = ()) -> None:
     """A two-column table of a flat result mapping (floats to four significant digits)."""
     table = Table("quantity", "value", title=title)
     for key, value in mapping.items():
         if key not in skip:
             table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
-    console.print(table)
+    _print_table(table)
 
 
 def _output_folder(out: Path, force: bool) -> Path:
@@ -182,7 +191,7 @@ def scenarios(as_json: bool = typer.Option(False, "--json", help="Print id -> ti
         table = Table("id", "title", title=title)
         for key, value in entries.items():
             table.add_row(key, value)
-        console.print(table)
+        _print_table(table)
 
 
 @app.command()
@@ -223,7 +232,7 @@ def run(
         table.add_row("safety distance [m]", f"{result.safety_distance:g}")
         table.add_row("kept", "yes" if summary["safety_distance_kept"] else "NO")
         table.add_row("avoidance intervals [s]", ", ".join(f"[{a:g}, {b:g}]" for a, b in result.avoidance_intervals) or "none")
-        console.print(table)
+        _print_table(table)
         console.print("wrote " + ", ".join(str(f) for f in files))
     if fail_on_violation and not summary["safety_distance_kept"]:
         raise typer.Exit(1)
@@ -275,13 +284,13 @@ def certify(
     for key, label in _HEADLINE:
         values = [_headline(both[m])[key] for m in MODES]
         table.add_row(label, *[f"{v:.6g}" if isinstance(v, float) else str(v) for v in values])
-    console.print(table)
+    _print_table(table)
     console.print(f"P = {cert.P}   eig(P) = {[round(e, 6) for e in cert.eig_P]}   ({mode} mode, W at V_r = {cert.worst_vr:g})")
     console.print(f"W = {[[round(v, 6) for v in row] for row in cert.W]}   eig(W) = {[round(e, 6) for e in cert.eig_W]}")
     conditions = Table("condition", "statement", "holds", "margin", title=f"conditions ({mode} mode)")
     for c in cert.conditions.values():
         conditions.add_row(c.name, c.statement, "holds" if c.holds else "FAILS", f"{c.margin:.6g}")
-    console.print(conditions)
+    _print_table(conditions)
     if not cert.holds:
         console.print(f"Lemma 1 ({mode}) does NOT apply: a condition fails.")
     elif "(8)" in cert.conditions:
@@ -306,7 +315,7 @@ def _certify_design(inputs, mode: str, as_json: bool) -> None:
     table = Table("k [1/s]", "d_d [m]", "c_d", "lambda_v [1/s]", f"objective [{unit}]", title=f"Design search ({mode} mode): {goal}")
     for d in result.table:
         table.add_row(f"{d.k:.4g}", f"{d.dd:.4g}", f"{d.cd:.4g}", f"{d.lambda_v:.4g}", f"{d.objective:.5g}")
-    console.print(table)
+    _print_table(table)
     from .theory.design import DD_RANGE, DETECTION_RADIUS_MAX, GAIN_RANGE
 
     limit = "" if inputs.detection_radius is not None else f", detection within {DETECTION_RADIUS_MAX:g} m (d_d / c_d)"
@@ -336,7 +345,7 @@ def _certify_falsify(inputs, mode: str, as_json: bool) -> None:
         table = Table("eta [rad]", "d [m]", "psi_o - psi_r [rad]", "V_r [m/s]", "V_o [m/s]", "omega_tr", "rate", title="counterexamples")
         for c in result.counterexamples[:10]:
             table.add_row(*(f"{v:.5g}" for v in (c.eta, c.distance, c.relative_heading, c.uav_speed, c.obstacle_speed, c.tracking_rate, c.rate)))
-        console.print(table)
+        _print_table(table)
 
     def speed(value):
         return "none: not invariant even for a static obstacle" if value is None else f"{value:.4g} m/s"
@@ -392,12 +401,12 @@ def reproduce(
     for case in result.summary()["cases"]:
         speed = "attacker" if case["obstacle_speed"] is None else f"{case['obstacle_speed']:g}"
         table.add_row(case["scenario"], speed, f"{case['min_distance']:.1f}", f"{case['min_distance_without_avoidance']:.1f}")
-    console.print(table)
+    _print_table(table)
     claims = Table("#", "source", "claim", "measured", "verdict", title="Claims table", show_lines=True)
     for i, c in enumerate(result.claims, 1):
         style = "red" if c.verdict.startswith("fails") else None
         claims.add_row(str(i), c.source, c.statement, c.measured, c.verdict, style=style)
-    console.print(claims)
+    _print_table(claims)
     console.print(f"wrote {len(result.files)} files to {out} in {time.perf_counter() - start:.1f} s")
 
 
@@ -520,7 +529,7 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print one JSON obj
     for goal in figures["goals"]:
         wanted = " and ".join(f"{sign} {bound:g}" for sign, bound in ((">=", goal["low"]), ("<=", goal["high"])) if bound is not None)
         table.add_row(goal["goal"], f"{goal['measured']:.4g}", wanted, {True: "yes", False: "no", None: "n/a"}[goal["met"]])
-    console.print(table)
+    _print_table(table)
 
 
 @app.command()
@@ -578,7 +587,7 @@ def envelope(
     smallest = {r: env.smallest_radius(r) for r in REGIONS}
     for j, v in enumerate(env.speeds):
         table.add_row(f"{v:g}", *[("-" if smallest[r][j] is None else f"{smallest[r][j]:.0f}") for r in REGIONS])
-    console.print(table)
+    _print_table(table)
     for name, value in limits.items():
         console.print(f"largest guaranteed/safe V_o at R = {radius:g} m, {name}: " + ("none" if value is None else f"{value:.4g} m/s"))
     console.print(f"wrote {', '.join(str(f) for f in files)}")
@@ -597,7 +606,7 @@ def laws(as_json: bool = typer.Option(False, "--json", help="Print the registry 
     for info in registry.values():
         params = ", ".join(f"{k}={v.default}" + (f" {v.unit}" if v.unit else "") for k, v in info.params.items())
         table.add_row(info.name, "full-info" if info.full_info else "LOS-only", info.description, params or "-")
-    console.print(table)
+    _print_table(table)
 
 
 @app.command()
@@ -839,11 +848,11 @@ def sixdof_loop(
     table = Table("w [rad/s]", "|H|", "phase [deg]", title=f"{aircraft.value} at {speed:g} m/s: commanded to achieved turn rate")
     for w, gain, phase in zip(result["frequency"], result["gain"], result["phase_deg"]):
         table.add_row(f"{w:.3g}", f"{gain:.3f}", f"{phase:.1f}")
-    console.print(table)
+    _print_table(table)
     table = Table("k [rad/s]", "crossover [rad/s]", "phase margin [deg]", "gain margin", "k for 45 deg", title="eta loop L = k H(s) / s")
     for m in margins:
         table.add_row(*(f"{m[key]:.3g}" for key in ("k", "crossover_frequency", "phase_margin_deg", "gain_margin", "k_max_for_45deg")))
-    console.print(table)
+    _print_table(table)
 
 
 @app.command("sixdof-campaign")
@@ -1019,7 +1028,13 @@ def console_script() -> None:
     command after its last line, and 0.05-0.07 s so (docs/performance.md, "The interpreter's exit").
     ``atexit`` handlers and the flush of the standard streams run as before. :func:`main` itself, which
     tests and notebooks call, leaves the collector alone.
+
+    Before :func:`main` it has standard output write a character its encoding lacks as a backslash
+    escape (as standard error does), so that an ASCII terminal or ``PYTHONIOENCODING=ascii`` gets
+    ``\\u2264`` for a user's text where the command would have ended in a UnicodeEncodeError.
     """
+    if isinstance(sys.stdout, io.TextIOWrapper):
+        sys.stdout.reconfigure(errors="backslashreplace")
     code = main()
     gc.freeze()
     raise SystemExit(code)
