@@ -1,5 +1,6 @@
 """MIT LL encounter models: the reader against the file layout, the sampler against the model's counts."""
 
+import codecs
 import math
 
 import numpy as np
@@ -53,6 +54,15 @@ def test_first_parent_varies_fastest(name):
 def test_malformed_files_are_refused(edit, match):
     with pytest.raises(ModelFileError, match=match):
         parse_model(edit(GLIDER.read_text()), "glider")
+
+
+def test_a_byte_order_mark_is_skipped_and_other_bytes_refused():
+    """An editor that saves the ASCII file as UTF-8 may put a byte-order mark first: the same model."""
+    text = GLIDER.read_bytes()
+    marked = parse_model(codecs.BOM_UTF8 + text, "glider")
+    assert np.array_equal(marked.initial.counts[-1], parse_model(text, "glider").initial.counts[-1])
+    with pytest.raises(ModelFileError, match="glider: not an ASCII model file"):
+        parse_model(text.replace(b"# boundaries", "# bo\u00fcndaries".encode()), "glider")
 
 
 def test_unknown_model_names_the_choices():

@@ -15,6 +15,7 @@ acceleration [kt/s], vertical rate [ft/min], turn rate [deg/s].
 
 from __future__ import annotations
 
+import codecs
 import hashlib
 import re
 from dataclasses import dataclass
@@ -236,7 +237,7 @@ def parse_model(data: bytes | str, name: str = "<model>") -> EncounterModel:
     Parameters
     ----------
     data : bytes or str
-        The file's content.
+        The file's content: ASCII, after a UTF-8 byte-order mark if an editor added one.
     name : str
         Its name, for messages.
 
@@ -246,7 +247,7 @@ def parse_model(data: bytes | str, name: str = "<model>") -> EncounterModel:
     """
     raw = data.encode() if isinstance(data, str) else data
     try:
-        text = raw.decode("ascii")
+        text = raw.removeprefix(codecs.BOM_UTF8).decode("ascii")
     except UnicodeDecodeError:
         raise ModelFileError(f"{name}: not an ASCII model file") from None
     sections = _sections(text, name)
