@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "losca"
 
 LAYERS = {
     "core": 0,
-    "errors": 1, "defaults": 1, "version": 1, "provenance": 1, "seeds": 1, "jsonio": 1, "spec": 1, "geometry": 1, "extras": 1, "mitll": 1, "wellclear": 1,
+    "errors": 1, "defaults": 1, "version": 1, "provenance": 1, "seeds": 1, "jsonio": 1, "spec": 1, "reprs": 1, "geometry": 1, "extras": 1, "mitll": 1, "wellclear": 1,
     "flight": 2, "laws": 2, "scenarios": 2,
     "evaluation": 3,
     "theory": 4,

@@ -667,3 +667,32 @@ def test_a_missing_or_unknown_value_is_one_line_that_says_what_to_give(tmp_path,
     code, _, err = _cli(capsys, *args)
     assert code == 2 and err == f"error: {message}\n"
     assert not any(tmp_path.iterdir())
+
+
+def test_results_show_their_headline_in_a_short_repr(tmp_path):
+    """What a notebook shows for a result: its names and headline figures, each array as its shape (a
+    campaign's result had a repr of 50,000 characters, a batch's 52,000, a run's 2,600 of arrays)."""
+    from losca import load_scenario, make_law, simulate
+    from losca.evaluation.campaign import plan_campaign, run_campaign
+    from losca.evaluation.compare import compare_laws
+    from losca.evaluation.encounters import draw_encounters, load_campaign_spec, lower
+    from losca.flight.engine import fly
+    from losca.seeds import generator
+
+    spec = load_campaign_spec("straight-line-v1")
+    run = simulate(load_scenario("paper-scenario-1-v1"), obstacle_speed=18.0)
+    campaign = run_campaign(plan_campaign(spec, 40, 1), tmp_path / "c")
+    batch = lower(spec, draw_encounters(spec, generator(1, 0), 0, 30), True, make_law("biased", beta=0.5))
+    shown = {
+        "run": (run, f"min_distance={run.min_distance!r}", "data={22 arrays of shape (30001,)}"),
+        "campaign": (campaign, "CampaignPlan(spec=CampaignSpec(id='straight-line-v1', ...), n=40, seed=1)",
+                     f"'risk_ratio': {campaign.summary['risk_ratio']!r}, 'risk_ratio_ci': {campaign.summary['risk_ratio_ci']!r}"),
+        "compare": (compare_laws(spec, [make_law("paper")], None, 20, 1)[0], "LawResult(law='paper', full_info=False, summary={'encounters': 20,"),
+        "batch": (batch, "Batch(law=LawChoice(law='biased', params={'k': 1.1, 'beta': 0.5,", "x0=array(shape=(30, 9), dtype=float64)"),
+        "flown": (fly(batch), "Flown(summaries=array(shape=(30, 13), dtype=float64)", "records=None"),
+    }  # fmt: skip
+    for name, (result, *parts) in shown.items():
+        text = repr(result)
+        assert len(text) < 700, (name, len(text))
+        for part in parts:
+            assert part in text, (name, part, text)

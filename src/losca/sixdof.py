@@ -48,6 +48,7 @@ from .core.switching import NEVER, SWITCH, THREAT_MEMORY
 from .errors import LoscaError, ParameterError, check_number, check_numbers
 from .flight.engine import Batch, check_batch, entry_point, law_arguments, law_compiles
 from .flight.sim import avoidance_intervals
+from .reprs import compact_repr
 
 __all__ = ["AutopilotGains", "JSBSimAircraft", "SixDofResult", "eta_loop_margins", "fly_sixdof", "in_run_figures", "steady_turn_error", "turn_rate_response"]
 
@@ -379,6 +380,8 @@ def in_run_figures(result: SixDofResult) -> dict:
 @dataclass(frozen=True, eq=False)
 class SixDofResult:
     """The 6-DOF run's time series at the control rate and its summary."""
+
+    __repr__ = compact_repr
 
     data: dict[str, np.ndarray]
     min_distance: float

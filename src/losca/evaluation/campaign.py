@@ -27,6 +27,7 @@ from ..extras import require
 from ..flight.engine import THREADS_LIMIT, BatchSummary, available_threads, run_batch
 from ..jsonio import check_output_folder, whole_file, write_json
 from ..provenance import platform_line, platform_record
+from ..reprs import compact_repr
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..version import __version__
 from .encounters import CampaignSpec, draw_encounters, lower
@@ -54,6 +55,8 @@ class CampaignPlan:
     seed : int
         Seed of the campaign's streams (:func:`losca.seeds.generator`).
     """
+
+    __repr__ = compact_repr
 
     spec: CampaignSpec
     n: int
@@ -402,6 +405,8 @@ class CampaignResult:
     computed_shards, reused_shards, recomputed_shards : int
         Shards flown, found valid, and found invalid (recomputed).
     """
+
+    __repr__ = compact_repr
 
     plan: CampaignPlan
     out: Path

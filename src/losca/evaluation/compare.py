@@ -17,6 +17,7 @@ from ..flight.engine import run_batch
 from ..flight.laws import LawChoice
 from ..flight.sensors import SensorSpec
 from ..provenance import platform_line, platform_record
+from ..reprs import compact_repr
 from ..seeds import BOOTSTRAP_KEY, generator
 from .encounters import CampaignSpec, check_draws, draw_encounters, lower
 from .metrics import ContributionCounts, add_binned, risk_estimate, weighted_sum
@@ -47,6 +48,8 @@ class LawResult:
     summary : dict
         Risk ratio with CI, induced NMACs, mean time in avoidance [s], deviation [m], extra path [m].
     """
+
+    __repr__ = compact_repr
 
     law: str
     full_info: bool

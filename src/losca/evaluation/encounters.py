@@ -31,6 +31,7 @@ from ..flight.engine import Batch, fly
 from ..flight.laws import LawChoice
 from ..flight.lowering import guidance_rows, initial_states, intruder_rows, obstacle_rows, run_rows, uav_rows
 from ..flight.sensors import SensorSpec
+from ..reprs import compact_repr
 from ..scenarios import load_document
 from ..scenarios.schema import AvoidanceSpec, SimulationSpec, UavSpec
 from ..spec import (
@@ -322,6 +323,8 @@ class EncounterDraws:
         Further per-encounter columns (encounter models: ``ownship_altitude`` [m], ``vertical_miss``
         (intruder minus UAV at t_CPA) [m], ``intruder_vertical_rate`` [m/s]).
     """
+
+    __repr__ = compact_repr
 
     index: np.ndarray
     time_to_cpa: np.ndarray

@@ -18,6 +18,7 @@ from ..errors import check_numbers
 from ..flight.engine import run_batch
 from ..flight.laws import make_law
 from ..flight.sensors import SensorSpec
+from ..reprs import compact_repr
 from ..seeds import BOOTSTRAP_KEY, generator
 from ..spec import MAX_DURATION
 from .encounters import CampaignSpec, check_draws, draw_encounters, lower
@@ -47,6 +48,8 @@ class HindsightResult:
     manoeuvres : dict of str to dict
         Each manoeuvre's own risk estimate, keyed by its law label (``turn:side=left:duration=10.0``).
     """
+
+    __repr__ = compact_repr
 
     spec: str
     sensor: str

@@ -24,6 +24,7 @@ import numpy as np
 from ..core import libm
 from ..errors import ParameterError, check_integer, check_number
 from ..flight.laws import LawChoice, get_law, make_law
+from ..reprs import compact_repr
 from ..seeds import generator
 from .compare import compare_laws
 from .encounters import load_campaign_spec
@@ -83,6 +84,8 @@ class TuneResult:
     held_out : dict
         Per held-out spec, the compare summaries of the chosen point, the law at its defaults and the paper law.
     """
+
+    __repr__ = compact_repr
 
     points: list
     reference: dict

@@ -21,6 +21,7 @@ from ..core.engine import INTRUDER, OBSTACLE, OBSTACLE_TRACK, RECORD, RECORD_COL
 from ..core.sensors import SENSOR
 from ..core.switching import NEVER, SWITCH
 from ..errors import LoscaError, ParameterError, check_flag, check_integer
+from ..reprs import compact_repr
 from .laws import Law, LawChoice, as_law_choice, contract_problem
 
 __all__ = ["Batch", "BatchSummary", "Flown", "available_threads", "fly", "run_batch"]
@@ -95,6 +96,8 @@ class Batch:
         (None: the obstacle alone).
     """
 
+    __repr__ = compact_repr
+
     law: LawChoice
     x0: np.ndarray
     run: np.ndarray
@@ -148,6 +151,8 @@ class Flown:
     distances : ndarray (N, 1 + J)
         Minimum distance to the obstacle and to each further intruder [m] (NaN past a row's count).
     """
+
+    __repr__ = compact_repr
 
     summaries: np.ndarray
     finals: np.ndarray
@@ -412,6 +417,8 @@ class BatchSummary:
         The intruder whose NMAC cylinder was entered first (0: the obstacle; -1: none, or the spec does
         not evaluate the cylinder).
     """
+
+    __repr__ = compact_repr
 
     min_distance: np.ndarray
     time_of_min_distance: np.ndarray

@@ -392,6 +392,9 @@ class LawChoice:
     law: Law
     params: dict
 
+    def __repr__(self) -> str:
+        return f"LawChoice(law={self.name!r}, params={self.params!r})"
+
     @property
     def name(self) -> str:
         return self.law.name

@@ -17,6 +17,7 @@ from ..core.geometry import distance, los_angle
 from ..core.sensors import SENSOR
 from ..core.switching import DETECTION, SWITCH, TIME, update_switch
 from ..errors import ParameterError
+from ..reprs import compact_repr
 from .engine import Batch
 
 __all__ = ["ReferenceSolution", "simulate_reference"]
@@ -33,6 +34,8 @@ class ReferenceSolution:
     n_evaluations : int
         Right-hand-side evaluations.
     """
+
+    __repr__ = compact_repr
 
     segments: list  # (t_start, t_end, switch_on, OdeSolution)
     n_evaluations: int

@@ -12,6 +12,7 @@ from ..core.engine import OBSTACLE, RECORD_COLUMNS, SUMMARY
 from ..errors import ParameterError, check_path
 from ..extras import require
 from ..jsonio import whole_file, write_json
+from ..reprs import compact_repr
 from .engine import Batch, fly
 from .laws import LawChoice
 from .lowering import as_scenario, lower_scenario
@@ -72,6 +73,8 @@ class SimulationResult:
     min_distance_each : list of float
         Minimum distance to the obstacle and to each further intruder [m] (``min_distance`` is the smallest).
     """
+
+    __repr__ = compact_repr
 
     scenario_id: str
     obstacle_speed: float | None

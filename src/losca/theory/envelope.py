@@ -24,6 +24,7 @@ from ..errors import ParameterError, check_integer, check_number, check_numbers
 from ..evaluation.encounters import EncounterDraws, campaign_from_dict, load_campaign_spec, lower
 from ..flight.engine import run_batch
 from ..flight.laws import LawChoice
+from ..reprs import compact_repr
 from ..spec import MAX_RANGE, MAX_SPEED
 from .certificate import CertificateInputs, certify
 from .falsify import falsify
@@ -52,6 +53,8 @@ class Envelope:
     safety_distance: float
     eta0: float
     numerical_obstacle_speed_max: float | None
+
+    __repr__ = compact_repr
 
     def smallest_radius(self, region: str) -> list[float | None]:
         """For each speed, the smallest grid radius from which the region holds at every larger radius."""
