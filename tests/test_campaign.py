@@ -131,6 +131,43 @@ def test_a_dask_cluster_equals_local(tmp_path):
             _same_shards(_read_all(local, plan), _read_all(dask, plan))
 
 
+SCRIPT = """
+from losca.evaluation.campaign import plan_campaign, run_campaign
+from losca.evaluation.encounters import load_campaign_spec
+
+run_campaign(plan_campaign(load_campaign_spec("straight-line-v1"), 20, 1), "c", dask="local", workers=2)
+"""
+
+
+def test_a_script_that_starts_a_local_cluster_unguarded_is_told_the_fix(tmp_path):
+    """A script run again as ``__mp_main__`` (what a new worker process does as it starts) is refused before
+    it starts a cluster of its own; run as ``__main__`` it is not."""
+    from losca.evaluation import campaign
+
+    pytest.importorskip("dask.distributed")
+    script = "from losca.evaluation.campaign import _dask_client\n_dask_client('local', 2)\n"
+    with pytest.raises(LoscaError, match=r"a starting Dask worker is running its parent's script again: call run_campaign"):
+        exec(compile(script, "script.py", "exec"), {"__name__": "__mp_main__"})
+    found = {}
+    exec(compile("found['worker'] = _starting_as_a_worker()", "script.py", "exec"),
+         {"__name__": "__main__", "found": found, "_starting_as_a_worker": campaign._starting_as_a_worker})  # fmt: skip
+    assert found == {"worker": False}
+
+
+@pytest.mark.slow
+def test_an_unguarded_script_with_a_local_cluster_ends_with_the_fix(tmp_path):
+    """The whole story: the script's workers refuse to start a cluster each, and the script itself is told
+    why its cluster did not start (it had ended in 477 lines of Dask's and multiprocessing's tracebacks)."""
+    pytest.importorskip("dask.distributed")
+    (tmp_path / "script.py").write_text(SCRIPT)
+    proc = subprocess.run([sys.executable, "script.py"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    last = proc.stderr.strip().splitlines()[-1]
+    assert proc.returncode == 1 and last.startswith("losca.errors.LoscaError: the local Dask cluster did not start (")
+    assert 'from a script, call run_campaign(dask="local") under `if __name__ == "__main__":`' in last
+    assert proc.stderr.count("LoscaError: a starting Dask worker is running its parent's script again") == 2
+    assert not (tmp_path / "c").exists()
+
+
 def test_the_local_clusters_workers_freeze_their_collector_at_exit(monkeypatch):
     """``--dask local`` has each worker register ``gc.freeze`` to run when its process exits (the cluster's
     close then does not wait on the workers' teardown); a cluster at an address is left as it is."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import atexit
 import gc
 import hashlib
+import inspect
 import json
 import os
 import re
@@ -515,7 +516,12 @@ def _dask_client(address: str, workers: int):
         raise ParameterError(f"--dask must be 'local' or a scheduler address like tcp://host:8786 (got {address!r})")
     distributed = require("dask.distributed", "Dask campaigns")
     if address == "local":
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        if _starting_as_a_worker():
+            raise LoscaError(f"a starting Dask worker is running its parent's script again: {UNGUARDED}")
+        try:
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        except RuntimeError as exc:
+            raise LoscaError(f"the local Dask cluster did not start ({exc}); from a script, {UNGUARDED}") from None
         client = distributed.Client(cluster)
         client.run(_freeze_collector_at_exit)
         return client, cluster
@@ -529,6 +535,23 @@ def _dask_client(address: str, workers: int):
 
 
 DASK_TIMEOUT_S = 10.0
+
+UNGUARDED = (
+    'call run_campaign(dask="local") under `if __name__ == "__main__":` (each worker of a local cluster is '
+    "a new process that runs the script again as it starts)"
+)
+
+
+def _starting_as_a_worker() -> bool:
+    """Whether this call comes from a script that a new worker process is running again as it starts, as
+    ``__mp_main__`` (multiprocessing's spawn): a script that calls ``run_campaign(dask="local")`` outside
+    ``if __name__ == "__main__":`` would start a cluster from every worker of its own."""
+    frame = inspect.currentframe()
+    while frame is not None:
+        if frame.f_globals.get("__name__") == "__mp_main__":
+            return True
+        frame = frame.f_back
+    return False
 
 
 def _freeze_collector_at_exit() -> None:
