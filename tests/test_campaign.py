@@ -349,11 +349,11 @@ def test_cli_campaign_bad_input(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("name", ["straight-line-v1", "manoeuvring-v1", "mitll-fwse-v1", "multi-intruder-v1"])
+@pytest.mark.parametrize("name", ["straight-line-v1", "manoeuvring-v1", "crossing-v1", "mitll-fwse-v1", "multi-intruder-v1"])
 def test_coasting_equals_stepping(name):
     """Covering quiet stretches by one exact hold changes nothing but rounding (a tracked intruder's
-    straight segments and several intruders included), and every NMAC and well-clear verdict stays, the
-    first NMAC intruder too."""
+    straight segments, several intruders and an obstacle's constant turns included), and every NMAC and
+    well-clear verdict stays, the first NMAC intruder too."""
     spec = load_campaign_spec(name)
     draws = draw_encounters(spec, np.random.default_rng(21), 0, 300)
     for avoidance in (True, False):
@@ -362,6 +362,7 @@ def test_coasting_equals_stepping(name):
         stepping.run[:, RUN.coast] = 0.0
         a, b = run_batch(coasting), run_batch(stepping)
         np.testing.assert_allclose(a.min_distance, b.min_distance, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(a.time_of_min_distance, b.time_of_min_distance, rtol=0, atol=1e-6)
         np.testing.assert_allclose(a.vertical_separation, b.vertical_separation, rtol=1e-9, atol=1e-6)
         np.testing.assert_array_equal(a.steps, b.steps)
         np.testing.assert_array_equal(a.first_detection, b.first_detection)

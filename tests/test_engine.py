@@ -499,3 +499,33 @@ def test_fly_names_the_kernels_it_knows(scenario1):
 
     with pytest.raises(ParameterError, match=r"kernel must be one of auto, shared, specialised \(got 'fast'\)"):
         fly(lower_scenario(scenario1, obstacle_speed=18.0), kernel="fast")
+
+
+def test_a_turning_stretch_finds_the_minimum_and_the_nmac_of_every_hold():
+    """A coasted stretch against a turning obstacle tests only the holds its bound leaves: on random
+    stretches, many passing within the NMAC circle, most with a minimum so far just above the stretch's,
+    it finds the very minimum, time and NMAC verdict that testing every hold's chord from the same
+    positions finds (a bound a tenth as wide fails here)."""
+    from losca.core.engine import MOTION_ARC, UAV, _holds_enter, _holds_minimum, heading_directions, turning_stretch_minimum
+
+    rng = np.random.default_rng(5)
+    uav = np.zeros(len(UAV))
+    dt, radius, near = 0.02, 50.0, 0
+    for case in range(600):
+        v_r, v_o, omega = rng.uniform(10, 30), rng.uniform(1, 40), rng.choice([-1, 1]) * rng.uniform(0.005, 0.3)
+        span, i = int(rng.integers(3, 1500)), int(rng.integers(0, 5000))
+        psi_o = rng.uniform(-math.pi, math.pi)
+        miss = (rng.uniform(-120, 120), rng.uniform(-3000, 3000), rng.uniform(-25, 25))[case % 3]
+        ahead = rng.uniform(0, 1) * span * dt  # where along the stretch the obstacle's start lies near the UAV's path
+        x = (0.0, 0.0, 0.0, v_r * ahead - v_o * ahead * math.cos(psi_o), miss - v_o * ahead * math.sin(psi_o), psi_o, 0.0, 0.0, 0.0)
+        u = (v_r, 0.0, 0.0, 0.0, v_o, omega)
+        dirs = heading_directions(x)
+        args = (x, dirs, u, uav, i, span, dt, MOTION_ARC, np.empty(0), np.empty(0))
+        lowest, _ = _holds_minimum(x, dirs, u, uav, i, 0, span, dt, MOTION_ARC, np.empty(0), np.empty(0), math.inf, -1.0)
+        start = lowest + rng.uniform(0.0, 40.0) if case % 4 else math.hypot(x[3], x[4]) * rng.uniform(0.5, 1.5)  # the minimum so far
+        found = turning_stretch_minimum(*args, start, -1.0, 0.0, radius, 1e9)
+        every = _holds_minimum(x, dirs, u, uav, i, 0, span, dt, MOTION_ARC, np.empty(0), np.empty(0), start, -1.0)
+        entered = _holds_enter(x, dirs, u, uav, i, 0, span, dt, MOTION_ARC, np.empty(0), np.empty(0), 0.0, radius, 1e9)
+        assert found == (*every, entered), case
+        near += entered
+    assert 50 < near < 550

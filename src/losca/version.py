@@ -1,3 +1,3 @@
 """The package version: bumped whenever a result changes, and part of every campaign's fingerprint."""
 
-__version__ = "0.5.2"
+__version__ = "0.5.3"

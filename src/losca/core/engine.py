@@ -305,8 +305,110 @@ def _opening_beyond_time(rx, ry, vx, vy, radius):
     return max(s_cpa, (-rv + math.sqrt(disc)) / vv)
 
 
+@njit(cache=True, inline="always")
+def _reach_time(d, radius, speed):
+    """A lower bound of the time [s] before a range ``d`` [m] that changes at most at ``speed`` [m/s]
+    can come down to ``radius`` (inf if ``radius`` <= 0)."""
+    if radius <= 0.0 or speed <= 0.0:
+        return math.inf
+    return max(0.0, (d - radius) / speed)
+
+
 @njit(cache=True)
-def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change, further_limit, further_opening):
+def _relative_after(x, dirs, u, uav, t, span, motion, schedule_t, schedule_w):
+    """The obstacle's position relative to the UAV [m] after a hold of ``span`` [s] from ``x``."""
+    s = STATE
+    y, _ = hold_step(x, dirs, u, uav, t, span, motion, schedule_t, schedule_w)
+    return y[s.x_o] - y[s.x_r], y[s.y_o] - y[s.y_r]
+
+
+@njit(cache=True)
+def _holds_minimum(x, dirs, u, uav, i, a, b, dt, motion, schedule_t, schedule_w, best, t_best):
+    """Holds ``a`` to ``b`` - 1 of a stretch from step ``i`` (state ``x``), one chord each, as the
+    hold-by-hold loop tests them: the smallest chord minimum below ``best`` and its time [s]."""
+    t = i * dt
+    ax, ay = _relative_after(x, dirs, u, uav, t, a * dt, motion, schedule_t, schedule_w)
+    for k in range(a, b):
+        bx, by = _relative_after(x, dirs, u, uav, t, (k + 1) * dt, motion, schedule_t, schedule_w)
+        closest_sq, frac = chord_closest(ax, ay, bx - ax, by - ay)
+        if may_come_within(closest_sq, best, ax * ax + ay * ay + bx * bx + by * by):
+            seg_d = math.sqrt(closest_sq)
+            if seg_d < best:
+                best = seg_d
+                t_best = (i + k) * dt + frac * dt
+        ax, ay = bx, by
+    return best, t_best
+
+
+@njit(cache=True)
+def _holds_enter(x, dirs, u, uav, i, a, b, dt, motion, schedule_t, schedule_w, dz, radius, half_height):
+    """Whether the chord of one of holds ``a`` to ``b`` - 1 enters the cylinder (as :func:`chord_inside`)."""
+    t = i * dt
+    ax, ay = _relative_after(x, dirs, u, uav, t, a * dt, motion, schedule_t, schedule_w)
+    for k in range(a, b):
+        bx, by = _relative_after(x, dirs, u, uav, t, (k + 1) * dt, motion, schedule_t, schedule_w)
+        ex, ey = bx - ax, by - ay
+        closest_sq, _ = chord_closest(ax, ay, ex, ey)
+        if may_come_within(closest_sq, radius, ax * ax + ay * ay + bx * bx + by * by):
+            if chord_inside(ax, ay, ex, ey, dz, 0.0, radius, half_height):
+                return True
+        ax, ay = bx, by
+    return False
+
+
+STRETCH_MARGIN = 1e-6
+"""[m] added to a block's lower bound before it is passed over: far above the rounding of the positions
+(about 1e-10 m), so that no hold the loop would have taken is passed over."""
+
+
+@njit(cache=True)
+def turning_stretch_minimum(x, dirs, u, uav, i, span, dt, motion, schedule_t, schedule_w, best, t_best, dz, radius, half_height):
+    """The minimum distance, its time and whether a chord enters the NMAC cylinder (``radius`` > 0) over a
+    coasted stretch of ``span`` holds from step ``i`` against an obstacle turning at a constant rate (the
+    UAV straight): what the hold-by-hold loop finds, chord by chord, but testing only the holds a bound
+    leaves.
+
+    The stretch is cut into blocks of ``size`` >= sqrt(span) holds (the last may be shorter), their ends
+    placed exactly. Every point of a block's chords lies within V (size + 1) dt / 2 of one of its ends
+    (V = V_r + V_o bounds the relative speed), so a block whose nearer end is farther than that (plus
+    STRETCH_MARGIN) above ``best`` holds no smaller chord minimum and is passed over. The block with the nearest ends is tested first, to lower ``best``, then
+    every other block the bound does not rule out (two chords of a turning obstacle with the very same
+    minimum aside, the loop's choice: it keeps the earliest). With ``radius`` > 0, the blocks that may
+    reach the NMAC cylinder are tested for an entry the same way.
+    """
+    t = i * dt
+    size = 1
+    while size * size < span:
+        size += 1
+    blocks = (span + size - 1) // size
+    ends = np.empty(blocks + 1)
+    for j in range(blocks + 1):
+        rx, ry = _relative_after(x, dirs, u, uav, t, min(j * size, span) * dt, motion, schedule_t, schedule_w)
+        ends[j] = math.sqrt(rx * rx + ry * ry)
+    reach = (abs(u[U_VR]) + abs(u[U_VO])) * (size + 1) * dt / 2.0 + STRETCH_MARGIN  # the last block may be shorter
+    first = 0
+    for j in range(1, blocks):
+        if min(ends[j], ends[j + 1]) < min(ends[first], ends[first + 1]):
+            first = j
+    if min(ends[first], ends[first + 1]) - reach < best:
+        best, t_best = _holds_minimum(x, dirs, u, uav, i, first * size, min((first + 1) * size, span), dt, motion, schedule_t, schedule_w, best, t_best)
+    for j in range(blocks):
+        if j != first and min(ends[j], ends[j + 1]) - reach < best:
+            best, t_best = _holds_minimum(x, dirs, u, uav, i, j * size, min((j + 1) * size, span), dt, motion, schedule_t, schedule_w, best, t_best)
+    entered = False
+    if radius > 0.0 and abs(dz) <= half_height:
+        for j in range(blocks):
+            if min(ends[j], ends[j + 1]) - reach < radius * (1.0 + 1e-6):
+                entered = _holds_enter(x, dirs, u, uav, i, j * size, min((j + 1) * size, span), dt, motion, schedule_t, schedule_w, dz, radius, half_height)
+                if entered:
+                    break
+    return best, t_best, entered
+
+
+@njit(cache=True)
+def coast_holds(
+    i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change, further_limit, further_opening, may_turn
+):
     """How many holds from step ``i`` can be covered by one exact hold because nothing can change.
 
     Applies while the switch is off and both vehicles fly straight with constant commands (the
@@ -318,15 +420,31 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
     (``further_limit``, from t [s]) and the latest of their openings beyond the stop range
     (``further_opening``: the early stop waits for every one; :func:`further_coast_times`). Stops
     two samples short of it; the regular steps take over there. Returns 0 when coasting does not apply.
+
+    With ``may_turn`` an obstacle turning at a constant rate up to ``next_change`` coasts too (the caller
+    then finds the stretch's minimum among its holds' chords: :func:`turning_stretch_minimum`). The
+    relative motion is not linear then, so acquisition, the stop distance and the opening beyond the
+    stop range are each bounded by the fastest the range can change, V_r + V_o (:func:`_reach_time`).
     """
-    if on != 0.0 or u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0:
+    if on != 0.0 or u[U_OMEGA_R] != 0.0 or (u[U_OMEGA_O] != 0.0 and not may_turn):
         return 0
     s = STATE
     t = i * dt
     rx = x[s.x_o] - x[s.x_r]
     ry = x[s.y_o] - x[s.y_r]
-    vx = u[U_VO] * math.cos(x[s.psi_o]) - u[U_VR] * math.cos(x[s.psi_r])
-    vy = u[U_VO] * math.sin(x[s.psi_o]) - u[U_VR] * math.sin(x[s.psi_r])
+    opening = math.inf
+    if u[U_OMEGA_O] == 0.0:
+        vx = u[U_VO] * math.cos(x[s.psi_o]) - u[U_VR] * math.cos(x[s.psi_r])
+        vy = u[U_VO] * math.sin(x[s.psi_o]) - u[U_VR] * math.sin(x[s.psi_r])
+        acquire, closing = _entry_time(rx, ry, vx, vy, r_acq), _entry_time(rx, ry, vx, vy, stop_distance)
+        if stop_range < math.inf:
+            opening = _opening_beyond_time(rx, ry, vx, vy, stop_range)
+    else:
+        d = math.sqrt(rx * rx + ry * ry)
+        speed = abs(u[U_VR]) + abs(u[U_VO])
+        acquire, closing = _reach_time(d, r_acq, speed), _reach_time(d, stop_distance, speed)
+        if stop_range < math.inf:
+            opening = 0.0 if d >= stop_range or speed <= 0.0 else (stop_range - d) / speed
     limit = n_steps * dt - t
     mode = sw[SWITCH.mode]
     if mode == TIME:
@@ -335,10 +453,10 @@ def coast_holds(i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, sto
         elif t < sw[SWITCH.t_off]:
             return 0
     elif mode == DETECTION:
-        limit = min(limit, _entry_time(rx, ry, vx, vy, r_acq))
-    limit = min(limit, _entry_time(rx, ry, vx, vy, stop_distance), further_limit)
+        limit = min(limit, acquire)
+    limit = min(limit, closing, further_limit)
     if stop_range < math.inf:
-        limit = min(limit, max(stop_after - t, max(_opening_beyond_time(rx, ry, vx, vy, stop_range), further_opening)))
+        limit = min(limit, max(stop_after - t, max(opening, further_opening)))
     limit = min(limit, next_change - t)
     holds = int(math.floor(limit / dt)) - 2
     return max(0, min(holds, n_steps - i))
@@ -762,11 +880,12 @@ def simulate_kernel(
                         x, u, further, sw, r_acq, stop_range, stop_distance, nmac_radius if first_nmac < 0.0 else 0.0
                     )
             span = max(1, coast_holds(
-                i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change, further_limit, further_opening
+                i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change, further_limit, further_opening,
+                scheduled and extra == 0 and (dthr <= 0.0 or lowc),
             ))  # fmt: skip
+        start = x
+        start_dirs = dirs
         if span > 1:
-            start = x
-            start_dirs = dirs
             if keep:
                 for k in range(1, span):
                     mid, _ = hold_step(start, start_dirs, u, uav, t, k * dt, motion, schedule_t, schedule_w)
@@ -796,18 +915,29 @@ def simulate_kernel(
         closest_sq, frac = chord_closest(ax, ay, ex, ey)
         d_next_sq = bx * bx + by * by
         ends_sq = d * d + d_next_sq
-        if may_come_within(closest_sq, min_d, ends_sq):
-            seg_d = math.sqrt(closest_sq)
-            if seg_d < min_d:
-                min_d = seg_d
-                t_min = t + frac * span * dt
-                vertical_at_min = abs(dz + frac * (dz_next - dz))
-        if nmac_radius > 0.0 and not nmac and may_come_within(closest_sq, nmac_radius, ends_sq):
-            nmac = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, nmac_radius, nmac_height)
-            if nmac:
+        if span > 1 and u[U_OMEGA_O] != 0.0:  # a turning obstacle's stretch: its holds' chords, not one chord
+            before = min_d
+            min_d, t_min, entered = turning_stretch_minimum(
+                start, start_dirs, u, uav, i, span, dt, motion, schedule_t, schedule_w, min_d, t_min, dz, 0.0 if nmac else nmac_radius, nmac_height
+            )  # fmt: skip
+            if min_d < before:
+                vertical_at_min = abs(dz)
+            if entered:
+                nmac = True
                 first_nmac = 0.0
-        if dthr > 0.0 and not lowc and may_come_within(closest_sq, dthr, ends_sq):
-            lowc = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, dthr, zthr)
+        else:
+            if may_come_within(closest_sq, min_d, ends_sq):
+                seg_d = math.sqrt(closest_sq)
+                if seg_d < min_d:
+                    min_d = seg_d
+                    t_min = t + frac * span * dt
+                    vertical_at_min = abs(dz + frac * (dz_next - dz))
+            if nmac_radius > 0.0 and not nmac and may_come_within(closest_sq, nmac_radius, ends_sq):
+                nmac = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, nmac_radius, nmac_height)
+                if nmac:
+                    first_nmac = 0.0
+            if dthr > 0.0 and not lowc and may_come_within(closest_sq, dthr, ends_sq):
+                lowc = chord_inside(ax, ay, ex, ey, dz, dz_next - dz, dthr, zthr)
         d_next = math.sqrt(d_next_sq)
         i += span
         opening = d_next > stop_range and d_next > d
