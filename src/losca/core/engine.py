@@ -371,10 +371,11 @@ def turning_stretch_minimum(x, dirs, u, uav, i, span, dt, motion, schedule_t, sc
     The stretch is cut into blocks of ``size`` >= sqrt(span) holds (the last may be shorter), their ends
     placed exactly. Every point of a block's chords lies within V (size + 1) dt / 2 of one of its ends
     (V = V_r + V_o bounds the relative speed), so a block whose nearer end is farther than that (plus
-    STRETCH_MARGIN) above ``best`` holds no smaller chord minimum and is passed over. The block with the nearest ends is tested first, to lower ``best``, then
-    every other block the bound does not rule out (two chords of a turning obstacle with the very same
-    minimum aside, the loop's choice: it keeps the earliest). With ``radius`` > 0, the blocks that may
-    reach the NMAC cylinder are tested for an entry the same way.
+    STRETCH_MARGIN) above ``best`` holds no smaller chord minimum and is passed over. The block with the
+    nearest ends is tested first, to lower ``best``, then every other block the bound does not rule out
+    (two chords of a turning obstacle with the very same minimum aside, the loop's choice: it keeps the
+    earliest). With ``radius`` > 0, the blocks that may reach the NMAC cylinder are tested for an entry
+    the same way.
     """
     t = i * dt
     size = 1
@@ -391,15 +392,18 @@ def turning_stretch_minimum(x, dirs, u, uav, i, span, dt, motion, schedule_t, sc
         if min(ends[j], ends[j + 1]) < min(ends[first], ends[first + 1]):
             first = j
     if min(ends[first], ends[first + 1]) - reach < best:
-        best, t_best = _holds_minimum(x, dirs, u, uav, i, first * size, min((first + 1) * size, span), dt, motion, schedule_t, schedule_w, best, t_best)
+        a, b = first * size, min((first + 1) * size, span)
+        best, t_best = _holds_minimum(x, dirs, u, uav, i, a, b, dt, motion, schedule_t, schedule_w, best, t_best)
     for j in range(blocks):
         if j != first and min(ends[j], ends[j + 1]) - reach < best:
-            best, t_best = _holds_minimum(x, dirs, u, uav, i, j * size, min((j + 1) * size, span), dt, motion, schedule_t, schedule_w, best, t_best)
+            a, b = j * size, min((j + 1) * size, span)
+            best, t_best = _holds_minimum(x, dirs, u, uav, i, a, b, dt, motion, schedule_t, schedule_w, best, t_best)
     entered = False
     if radius > 0.0 and abs(dz) <= half_height:
         for j in range(blocks):
             if min(ends[j], ends[j + 1]) - reach < radius * (1.0 + 1e-6):
-                entered = _holds_enter(x, dirs, u, uav, i, j * size, min((j + 1) * size, span), dt, motion, schedule_t, schedule_w, dz, radius, half_height)
+                a, b = j * size, min((j + 1) * size, span)
+                entered = _holds_enter(x, dirs, u, uav, i, a, b, dt, motion, schedule_t, schedule_w, dz, radius, half_height)
                 if entered:
                     break
     return best, t_best, entered
