@@ -383,3 +383,19 @@ def test_coasting_records_every_row(scenario1):
     a, b = run(coasting), run(stepping)
     for name in RECORD_COLUMNS:
         np.testing.assert_allclose(a.data[name], b.data[name], rtol=1e-9, atol=1e-7, err_msg=name)
+
+
+def test_coasting_records_every_row_of_a_turning_obstacle():
+    """The rows of a stretch coasted against an obstacle's turns are those of step-by-step flight."""
+    from losca.flight.engine import fly
+
+    spec = load_campaign_spec("manoeuvring-v1")
+    coasting = lower(spec, draw_encounters(spec, np.random.default_rng(3), 0, 4), False)
+    stepping = lower(spec, draw_encounters(spec, np.random.default_rng(3), 0, 4), False)
+    stepping.run[:, RUN.coast] = 0.0
+    a, b = fly(coasting, record=True), fly(stepping, record=True)
+    assert a.summaries[:, SUMMARY.holds].sum() < 0.05 * b.summaries[:, SUMMARY.holds].sum()
+    for j in range(4):
+        ours, theirs = a.series(j), b.series(j)
+        for name in RECORD_COLUMNS:
+            np.testing.assert_allclose(ours[name], theirs[name], rtol=1e-9, atol=1e-7, err_msg=name)
