@@ -509,7 +509,7 @@ def test_a_turning_stretch_finds_the_minimum_and_the_nmac_of_every_hold():
     from losca.core.engine import MOTION_ARC, UAV, _holds_enter, _holds_minimum, heading_directions, turning_stretch_minimum
 
     rng = np.random.default_rng(5)
-    uav = np.zeros(len(UAV))
+    uav = (0.0,) * len(UAV)  # a tuple, as the kernel passes it: the compiled functions are the kernel's
     dt, radius, near = 0.02, 50.0, 0
     for case in range(600):
         v_r, v_o, omega = rng.uniform(10, 30), rng.uniform(1, 40), rng.choice([-1, 1]) * rng.uniform(0.005, 0.3)
