@@ -229,6 +229,21 @@ def test_a_write_that_fails_part_way_leaves_no_file_under_its_name(tmp_path):
     assert write_json(path, {"a": 1}) == path and json.loads(path.read_text()) == {"a": 1} and list(tmp_path.iterdir()) == [path]
 
 
+def test_the_temporaries_of_a_killed_writer_are_removed_and_a_running_ones_kept(tmp_path):
+    """A process killed with SIGKILL while it wrote leaves its hidden temporary behind; the next write into
+    that folder removes it, and leaves a running writer's, and every other file, alone."""
+    from losca.jsonio import write_json
+
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead, alive = int(gone.stdout), os.getppid()
+    left = [f".shard-00003.{dead}.tmp.parquet", f".summary.{dead}.tmp.json", f".timeseries.{dead}.tmp.csv"]
+    kept = [f".summary.{alive}.tmp.json", f".notes.{dead}.txt", "summary.tmp.json", f".x.{dead}0000000000.tmp.json"]
+    for name in left + kept:
+        (tmp_path / name).write_text("partial")
+    write_json(tmp_path / "tables.json", {"a": 1})
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(kept + ["tables.json"])
+
+
 def test_a_full_disk_or_an_interrupt_takes_back_what_the_command_wrote(tmp_path, capsys, monkeypatch):
     import pyarrow.parquet as pq
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -46,8 +47,11 @@ def whole_file(path: Path):
     """Yield a temporary path beside ``path`` to write the file to; it becomes ``path`` when the block
     ends and is removed if the block raises, so that a write that fails part-way (a full disk) leaves no
     truncated file under the final name. The temporary name is hidden and keeps the suffix, from which
-    writers such as matplotlib's ``savefig`` read the format; an error on it names ``path``."""
+    writers such as matplotlib's ``savefig`` read the format; an error on it names ``path``. The first
+    write into a folder in a process removes the temporaries that processes killed while writing there
+    left behind."""
     path = Path(path)
+    _remove_stale_temporaries(path.parent.absolute())
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
     try:
         yield tmp
@@ -58,6 +62,39 @@ def whole_file(path: Path):
         raise
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def process_alive(pid: int) -> bool:
+    """Whether process ``pid`` runs on this machine (one of another user's counts as running)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+_TEMPORARY = re.compile(r"^\..+\.(\d{1,9})\.tmp(\.[^.]*)?$")
+"""The name :func:`whole_file` gives a temporary: ``.stem.PID.tmp.suffix``."""
+
+_SWEPT: set[Path] = set()
+
+
+def _remove_stale_temporaries(folder: Path) -> None:
+    """Once per folder and process, remove the temporaries :func:`whole_file` left there in a process that
+    no longer runs (killed with SIGKILL while it wrote, it could not remove its own)."""
+    if folder in _SWEPT:
+        return
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return  # the write itself says what is wrong with the folder
+    _SWEPT.add(folder)
+    for name in names:
+        found = _TEMPORARY.match(name)
+        if found and int(found[1]) != os.getpid() and not process_alive(int(found[1])):
+            (folder / name).unlink(missing_ok=True)
 
 
 def write_text(path: Path, text: str) -> Path:

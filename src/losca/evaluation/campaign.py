@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import LoscaError, ParameterError, check_flag, check_integer, check_path
 from ..extras import require
 from ..flight.engine import THREADS_LIMIT, BatchSummary, available_threads, run_batch
-from ..jsonio import check_output_folder, whole_file, write_json
+from ..jsonio import check_output_folder, process_alive, whole_file, write_json
 from ..provenance import platform_line, platform_record
 from ..reprs import compact_repr
 from ..seeds import BOOTSTRAP_KEY, generator
@@ -485,7 +485,7 @@ def folder_lock(out: Path):
                 pid = int(lock.read_text().strip() or "0") if lock.is_file() else 0  # not a device read without end
             except (OSError, ValueError):
                 pid = 0
-            if pid > 0 and _alive(pid):
+            if pid > 0 and process_alive(pid):
                 raise LoscaError(f"another losca process (pid {pid}) is writing to {out}; wait for it to finish or choose another --out") from None
             lock.unlink(missing_ok=True)
             continue
@@ -496,16 +496,6 @@ def folder_lock(out: Path):
         yield
     finally:
         lock.unlink(missing_ok=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 _DASK_ADDRESS = re.compile(r"^(local|((tcp|tls|ucx|inproc)://)?[A-Za-z0-9.\-\[\]:]+:[0-9]{1,5})$")
