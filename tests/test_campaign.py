@@ -168,18 +168,26 @@ def test_an_unguarded_script_with_a_local_cluster_ends_with_the_fix(tmp_path):
     assert not (tmp_path / "c").exists()
 
 
-def test_the_local_clusters_workers_freeze_their_collector_at_exit(monkeypatch):
+def test_the_local_clusters_workers_freeze_their_collector_at_exit_and_keep_quiet_on_cancels(monkeypatch):
     """``--dask local`` has each worker register ``gc.freeze`` to run when its process exits (the cluster's
-    close then does not wait on the workers' teardown); a cluster at an address is left as it is."""
+    close then does not wait on the workers' teardown) and drop the warning of a shard that an interrupt
+    cancels (it came before the command's one line); a cluster at an address is left as it is."""
     import atexit
     import gc
+    import logging
 
     from losca.evaluation import campaign
 
     registered, ran = [], []
     monkeypatch.setattr(atexit, "register", registered.append)
-    campaign._freeze_collector_at_exit()
+    state_machine = logging.getLogger("distributed.worker.state_machine")
+    monkeypatch.setattr(state_machine, "filters", [])
+    campaign._prepare_local_worker()
     assert registered == [gc.freeze]
+    message = "Async instruction for <Task cancelled name=\"execute('losca-1afca0e78042-0')\"> ended with CancelledError"
+    for text, shown in ((message, False), ("Compute Failed", True)):
+        record = logging.LogRecord(state_machine.name, logging.WARNING, __file__, 1, text, None, None)
+        assert bool(state_machine.filter(record)) == shown
 
     class Client:
         def __init__(self, cluster, timeout=None):
@@ -192,9 +200,9 @@ def test_the_local_clusters_workers_freeze_their_collector_at_exit(monkeypatch):
     monkeypatch.setattr(distributed, "Client", Client)
     monkeypatch.setattr(distributed, "LocalCluster", lambda **options: options)
     client, cluster = campaign._dask_client("local", 3)
-    assert ran == [campaign._freeze_collector_at_exit] and cluster["n_workers"] == 3 and client.cluster is cluster
+    assert ran == [campaign._prepare_local_worker] and cluster["n_workers"] == 3 and client.cluster is cluster
     client, cluster = campaign._dask_client("tcp://127.0.0.1:8786", 1)
-    assert ran == [campaign._freeze_collector_at_exit] and cluster is None
+    assert ran == [campaign._prepare_local_worker] and cluster is None
 
 
 def _inside_a_data_page(path) -> int:

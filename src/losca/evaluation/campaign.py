@@ -12,6 +12,7 @@ import gc
 import hashlib
 import inspect
 import json
+import logging
 import os
 import re
 import shutil
@@ -513,7 +514,7 @@ def _dask_client(address: str, workers: int):
         except RuntimeError as exc:
             raise LoscaError(f"the local Dask cluster did not start ({exc}); from a script, {UNGUARDED}") from None
         client = distributed.Client(cluster)
-        client.run(_freeze_collector_at_exit)
+        client.run(_prepare_local_worker)
         return client, cluster
     try:
         return distributed.Client(address, timeout=DASK_TIMEOUT_S), None
@@ -544,11 +545,21 @@ def _starting_as_a_worker() -> bool:
     return False
 
 
-def _freeze_collector_at_exit() -> None:
+class _QuietCancellations(logging.Filter):
+    """Drops a worker's warning that a task "ended with CancelledError": what an interrupted or failed
+    campaign does to the shards still in flight, which the command reports itself, in one line."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "ended with CancelledError" not in record.getMessage()
+
+
+def _prepare_local_worker() -> None:
     """On each worker of the cluster that ``--dask local`` starts: ``gc.freeze()`` when its process exits, as
     :func:`losca.cli.console_script` does, so that the cluster's close does not wait on the workers'
-    teardown (0.52-0.59 s for two workers before, 0.06-0.09 s so)."""
+    teardown (0.52-0.59 s for two workers before, 0.06-0.09 s so); and no warning for the shards that an
+    interrupt cancels (:class:`_QuietCancellations`)."""
     atexit.register(gc.freeze)
+    logging.getLogger("distributed.worker.state_machine").addFilter(_QuietCancellations())
 
 
 def run_campaign(
