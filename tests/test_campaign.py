@@ -362,7 +362,19 @@ def test_coasting_equals_stepping(name):
     """Covering quiet stretches by one exact hold changes nothing but rounding (a tracked intruder's
     straight segments, several intruders and an obstacle's constant turns included), and every NMAC and
     well-clear verdict stays, the first NMAC intruder too."""
-    spec = load_campaign_spec(name)
+    _coasting_matches_stepping(load_campaign_spec(name))
+
+
+@pytest.mark.parametrize("name", ["straight-line-v1", "manoeuvring-v1"])
+def test_coasting_on_a_circle_equals_stepping(name):
+    """The same with the UAV's task a constant turn (a circular nominal path), against a straight and a
+    turning obstacle: a UAV that turns coasts until its switch first turns on."""
+    data = load_campaign_spec(name).model_dump(mode="json")
+    data["uav"]["task"]["turn_rate"] = 0.02
+    _coasting_matches_stepping(campaign_from_dict(data))
+
+
+def _coasting_matches_stepping(spec):
     draws = draw_encounters(spec, np.random.default_rng(21), 0, 300)
     for avoidance in (True, False):
         coasting = lower(spec, draws, avoidance)

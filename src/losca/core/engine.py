@@ -364,9 +364,8 @@ STRETCH_MARGIN = 1e-6
 @njit(cache=True)
 def turning_stretch_minimum(x, dirs, u, uav, i, span, dt, motion, schedule_t, schedule_w, best, t_best, dz, radius, half_height):
     """The minimum distance, its time and whether a chord enters the NMAC cylinder (``radius`` > 0) over a
-    coasted stretch of ``span`` holds from step ``i`` against an obstacle turning at a constant rate (the
-    UAV straight): what the hold-by-hold loop finds, chord by chord, but testing only the holds a bound
-    leaves.
+    coasted stretch of ``span`` holds from step ``i`` in which the UAV or the obstacle turns at a constant
+    rate: what the hold-by-hold loop finds, chord by chord, but testing only the holds a bound leaves.
 
     The stretch is cut into blocks of ``size`` >= sqrt(span) holds (the last may be shorter), their ends
     placed exactly. Every point of a block's chords lies within V (size + 1) dt / 2 of one of its ends
@@ -425,19 +424,20 @@ def coast_holds(
     (``further_opening``: the early stop waits for every one; :func:`further_coast_times`). Stops
     two samples short of it; the regular steps take over there. Returns 0 when coasting does not apply.
 
-    With ``may_turn`` an obstacle turning at a constant rate up to ``next_change`` coasts too (the caller
-    then finds the stretch's minimum among its holds' chords: :func:`turning_stretch_minimum`). The
-    relative motion is not linear then, so acquisition, the stop distance and the opening beyond the
+    With ``may_turn`` a UAV or an obstacle turning at a constant rate up to ``next_change`` coasts too
+    (the caller then finds the stretch's minimum among its holds' chords: :func:`turning_stretch_minimum`).
+    The relative motion is not linear then, so acquisition, the stop distance and the opening beyond the
     stop range are each bounded by the fastest the range can change, V_r + V_o (:func:`_reach_time`).
     """
-    if on != 0.0 or u[U_OMEGA_R] != 0.0 or (u[U_OMEGA_O] != 0.0 and not may_turn):
+    turning = u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0
+    if on != 0.0 or (turning and not may_turn):
         return 0
     s = STATE
     t = i * dt
     rx = x[s.x_o] - x[s.x_r]
     ry = x[s.y_o] - x[s.y_r]
     opening = math.inf
-    if u[U_OMEGA_O] == 0.0:
+    if not turning:
         vx = u[U_VO] * math.cos(x[s.psi_o]) - u[U_VR] * math.cos(x[s.psi_r])
         vy = u[U_VO] * math.sin(x[s.psi_o]) - u[U_VR] * math.sin(x[s.psi_r])
         acquire, closing = _entry_time(rx, ry, vx, vy, r_acq), _entry_time(rx, ry, vx, vy, stop_distance)
@@ -885,7 +885,7 @@ def simulate_kernel(
                     )
             span = max(1, coast_holds(
                 i, n_steps, dt, x, u, on, sw, r_acq, stop_range, stop_after, stop_distance, next_change, further_limit, further_opening,
-                scheduled and extra == 0 and (dthr <= 0.0 or lowc),
+                extra == 0 and not tracked and (dthr <= 0.0 or lowc) and (u[U_OMEGA_R] == 0.0 or first_on == math.inf),
             ))  # fmt: skip
         start = x
         start_dirs = dirs
@@ -919,7 +919,7 @@ def simulate_kernel(
         closest_sq, frac = chord_closest(ax, ay, ex, ey)
         d_next_sq = bx * bx + by * by
         ends_sq = d * d + d_next_sq
-        if span > 1 and u[U_OMEGA_O] != 0.0:  # a turning obstacle's stretch: its holds' chords, not one chord
+        if span > 1 and (u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0):  # a turning stretch: its holds' chords, not one
             before = min_d
             min_d, t_min, entered = turning_stretch_minimum(
                 start, start_dirs, u, uav, i, span, dt, motion, schedule_t, schedule_w, min_d, t_min, dz, 0.0 if nmac else nmac_radius, nmac_height
