@@ -21,9 +21,10 @@ def _short(value) -> str:
     if isinstance(value, dict) and value and all(isinstance(v, np.ndarray) for v in value.values()):
         shapes = {v.shape for v in value.values()}
         return f"{{{len(value)} arrays of shape {shapes.pop()}}}" if len(shapes) == 1 else f"{{{len(value)} arrays}}"
-    if isinstance(value, dict) and any(key in value for key in HEADLINE):
-        kept = ", ".join(f"{key!r}: {value[key]!r}" for key in HEADLINE if key in value)
-        return "{" + kept + (", ..." if len(value) > sum(key in value for key in HEADLINE) else "") + "}"
+    kept = [key for key in HEADLINE if isinstance(value, dict) and key in value]
+    if kept:
+        shown = ", ".join(f"{key!r}: {value[key]!r}" for key in kept)
+        return "{" + shown + (", ..." if len(value) > len(kept) else "") + "}"
     if isinstance(value, dict) and value and all(isinstance(v, dict) for v in value.values()):
         if len(value) <= 2:
             return "{" + ", ".join(f"{key!r}: {_short(v)}" for key, v in value.items()) + "}"

@@ -914,11 +914,7 @@ def simulate_kernel(
         path += u[U_VR] * span * dt
         bx = x[s.x_o] - x[s.x_r]
         by = x[s.y_o] - x[s.y_r]
-        ex = bx - ax
-        ey = by - ay
-        closest_sq, frac = chord_closest(ax, ay, ex, ey)
         d_next_sq = bx * bx + by * by
-        ends_sq = d * d + d_next_sq
         if span > 1 and (u[U_OMEGA_R] != 0.0 or u[U_OMEGA_O] != 0.0):  # a turning stretch: its holds' chords, not one
             before = min_d
             min_d, t_min, entered = turning_stretch_minimum(
@@ -930,6 +926,10 @@ def simulate_kernel(
                 nmac = True
                 first_nmac = 0.0
         else:
+            ex = bx - ax
+            ey = by - ay
+            closest_sq, frac = chord_closest(ax, ay, ex, ey)
+            ends_sq = d * d + d_next_sq
             if may_come_within(closest_sq, min_d, ends_sq):
                 seg_d = math.sqrt(closest_sq)
                 if seg_d < min_d:
